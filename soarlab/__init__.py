@@ -1,0 +1,5 @@
+"""soarlab: a flight testbed for autonomous thermal-soaring research."""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"

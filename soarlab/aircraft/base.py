@@ -1,0 +1,160 @@
+"""The one interface both aircraft backends implement, and the values that cross it.
+
+Frames and signs, stated once for all of soarlab:
+
+- Earth frame: x north, y east, z up, origin on the ground (z = 0 is ground contact).
+- ``V_mps`` is the inertial (ground-referenced) speed; ``gamma_rad`` the inertial flight-path angle,
+  positive climbing; ``chi_rad`` the course, from x (north) towards y (east).
+- ``alpha_rad``, ``beta_rad``, ``mu_rad`` orient the airframe relative to the inertial velocity, as in
+  Beeler et al. (2003) and the paper; positive ``mu`` banks right (turns towards +chi).
+- Wind is an earth-frame vector ``(north, east, up)`` in m/s: an updraft has a positive third component.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from soarlab.errors import check_finite, check_positive
+from soarlab.units import G_MPS2
+
+
+class FlightStatus(enum.Enum):
+    """Why a flight is (or is not yet) over. Anything but ``FLYING`` ends the flight."""
+
+    FLYING = "flying"
+    GROUND_CONTACT = "ground_contact"
+    STALL = "stall"
+    ZERO_SPEED = "zero_speed"
+    NON_FINITE = "non_finite"
+    LOSS_OF_CONTROL = "loss_of_control"
+
+    @property
+    def ended(self) -> bool:
+        return self is not FlightStatus.FLYING
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """Targets for the aerodynamic angles, in radians (held exactly by the point mass,
+    tracked by inner loops on JSBSim)."""
+
+    alpha_rad: float
+    beta_rad: float = 0.0
+    mu_rad: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class InitialState:
+    """Where and how a flight starts. ``heading_rad`` is the initial course chi."""
+
+    x_m: float = 0.0
+    y_m: float = 0.0
+    z_m: float = 300.0
+    V_mps: float = 15.0
+    heading_rad: float = 0.0
+    gamma_rad: float = 0.0
+    alpha_rad: float | None = None
+    """None means the airframe's best-glide angle of attack."""
+    beta_rad: float = 0.0
+    mu_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("x_m", "y_m", "z_m", "heading_rad", "gamma_rad", "beta_rad", "mu_rad"):
+            check_finite(f"initial.{name}", getattr(self, name))
+        check_positive("initial.V_mps", self.V_mps)
+        check_positive("initial.z_m", self.z_m)
+        if self.alpha_rad is not None:
+            check_finite("initial.alpha_rad", self.alpha_rad)
+
+
+@dataclass(frozen=True, slots=True)
+class AircraftState:
+    """What a backend reports after every step, in SI (see the module docstring for frames).
+
+    ``energy_height_m`` is ``z + V^2 / (2 g)`` with the inertial speed; ``energy_rate_mps`` its
+    time derivative, the paper's reward. ``wind_*_mps`` is the wind felt at the aircraft.
+    """
+
+    t_s: float
+    x_m: float
+    y_m: float
+    z_m: float
+    V_mps: float
+    gamma_rad: float
+    chi_rad: float
+    alpha_rad: float
+    beta_rad: float
+    mu_rad: float
+    zdot_mps: float
+    gammadot_radps: float
+    energy_height_m: float
+    energy_rate_mps: float
+    airspeed_mps: float
+    wind_north_mps: float
+    wind_east_mps: float
+    wind_up_mps: float
+    status: FlightStatus = FlightStatus.FLYING
+
+    @property
+    def position_m(self) -> np.ndarray:
+        return np.array([self.x_m, self.y_m, self.z_m])
+
+
+def energy_height_m(z_m: float, V_mps: float) -> float:
+    """Total energy height ``z + V^2 / (2 g)`` (paper eq. for the reward, MODELS.md §4)."""
+    return z_m + V_mps * V_mps / (2.0 * G_MPS2)
+
+
+def wrap_angle_rad(angle_rad: float) -> float:
+    """Wrap an angle to (-pi, pi]."""
+    wrapped = math.remainder(angle_rad, 2.0 * math.pi)
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+@runtime_checkable
+class WindField(Protocol):
+    """Anything that answers the wind at earth-frame positions and a time.
+
+    ``position_m`` has shape (..., 3); the result has the same shape, components (north, east, up)
+    in m/s. It must not depend on the order of calls: the same (position, t) gives the same wind.
+    """
+
+    def wind_at(self, position_m: np.ndarray, t_s: float) -> np.ndarray: ...
+
+
+@runtime_checkable
+class Aircraft(Protocol):
+    """An aircraft backend. The wind field is given at construction; the backend asks it for the
+    wind at its own position. After a step whose state has ``status.ended``, further steps raise."""
+
+    def reset(self, initial: InitialState) -> AircraftState: ...
+
+    def step(self, command: Command, dt_s: float) -> AircraftState: ...
+
+
+class CalmAir:
+    """A wind field with no wind anywhere: still air."""
+
+    def wind_at(self, position_m: np.ndarray, t_s: float) -> np.ndarray:
+        return np.zeros(np.shape(position_m), dtype=float)
+
+
+class UniformWind:
+    """The same wind vector everywhere and always (tests, calibration)."""
+
+    def __init__(self, north_mps: float = 0.0, east_mps: float = 0.0, up_mps: float = 0.0) -> None:
+        self._wind = np.array(
+            [
+                check_finite("north_mps", north_mps),
+                check_finite("east_mps", east_mps),
+                check_finite("up_mps", up_mps),
+            ]
+        )
+
+    def wind_at(self, position_m: np.ndarray, t_s: float) -> np.ndarray:
+        return np.broadcast_to(self._wind, np.shape(position_m)).copy()
