@@ -1,0 +1,572 @@
+"""Many Allen thermals in a circular arena: drift, life cycle, respawn, environment sink, noise and a
+uniform ambient wind (MODELS.md §1-2). ``ThermalField`` implements ``soarlab.aircraft.base.WindField``.
+
+The vertical wind at a point is the blend of MODELS.md §1,
+
+    w = we + sum_k c_k w2_k (1 - we / w_peak_k),
+
+over the thermals present at ``t`` (each with its own ``w*``, ``zi``, drifted centre and life
+coefficient ``c_k``), plus the ambient 'up' and the noise. The paper's still air ("no thermal but a
+noisy downdraft") is ``n_thermals=0`` with a negative ambient 'up' and vertical noise.
+
+Thermals. ``n_thermals`` random slots each hold one thermal at every instant: a thermal is present from
+its birth ``t_birth_s`` (latency first, ``c = 0``) to its death ``t_birth + t_off + t_life``, when the
+slot's next generation is born. Its centre is ``x0 + vx (t - t_birth)``: ``x0_m``, ``y0_m`` are where
+it is born (drawn uniformly over the arena disc). Scripted thermals have fixed parameters, live once and
+are not replaced. Every present thermal, latent or not, occupies its ``pi r2bar^2`` in the denominator
+of the environment sink (eq. 21), wherever its centre has drifted.
+
+Determinism. ``wind_at`` is a pure function of ``(position, t)`` and the two SeedSequences given at
+construction, whatever order queries come in (RK4 stages, plots at arbitrary times):
+
+- Generation ``g`` of slot ``i`` draws its parameters from its own generator, seeded by
+  ``SeedSequence(thermal_seed.entropy, spawn_key=(*thermal_seed.spawn_key, i, g))``; its birth time is
+  the death time of generation ``g - 1``. The chain of generations is extended lazily to the latest time
+  asked and cached, which changes no value: each generation depends only on its own key and its birth.
+- The noise is piecewise constant over ``noise_dt_s``. Interval ``k = floor(t / noise_dt_s + 1e-6)``
+  (the 1e-6 makes ``t = k * noise_dt_s`` land in interval ``k`` despite rounding) reads row
+  ``k mod 4096`` of block ``k // 4096``, a standard-normal (4096, 3) array drawn from
+  ``SeedSequence(noise_seed.entropy, spawn_key=(*noise_seed.spawn_key, k // 4096))`` and cached. The
+  noise is the same at every position at one instant (the aircraft is a point).
+- The set of present thermals only changes at births and deaths, so it is cached, with the time window
+  over which it holds and its per-thermal constants (as arrays for batch queries, as float tuples for
+  single points). A single point, the loop's case, runs a plain-float loop over the thermals: at N = 16
+  that is about four times faster than numpy's per-call overhead allows. Both paths evaluate the same
+  formulas and agree to rounding (tests check it); each path alone is exactly repeatable.
+
+Time starts at 0: ``t_s < 0`` is an error.
+
+Stationary start. Each slot's generation 0 is the thermal a stationary renewal process would show at
+``t = 0``: its parameters are drawn with probability proportional to its cycle length
+``L = t_off + t_life`` (length-biased, by rejection against the longest possible cycle) and its age at
+``t = 0`` is uniform in ``[0, L)``, so its birth lies in the past. The phase of life of each slot, and
+the fraction of slots in latency, then has the same distribution at ``t = 0`` as at any later time.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any, Final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from soarlab.atmosphere.allen import (
+    CEILING_H,
+    R2_FLOOR_M,
+    _blend,
+    _heights,
+    _point_contribution,
+    _point_heights,
+    _sink_sums,
+    max_mean_radius_m,
+)
+from soarlab.atmosphere.lifecycle import _life, _point_life, life_constants
+from soarlab.errors import ParameterError, check_finite, check_non_negative, check_positive, check_range
+from soarlab.seeding import seed_sequence
+
+if TYPE_CHECKING:
+    from soarlab.scenario.schema import AtmosphereConfig
+
+PAPER_ARENA_RADIUS_M: Final = 550.0
+"""The paper's arena is 1100 m wide (MODELS.md §2)."""
+NOISE_BLOCK: Final = 4096
+_WINDOW_CACHE: Final = 4
+_INTERVAL_EPS: Final = 1e-6
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class Thermal:
+    """One thermal of MODELS.md §2: born at ``t_birth_s`` at ``(x0_m, y0_m)``, drifting at
+    ``(vx_mps, vy_mps)`` (x north, y east), latent for ``t_off_s``, then alive for ``t_life_s`` with
+    life shape ``xi`` in (0, 1], and Allen's ``w_star_mps``, ``zi_m`` throughout."""
+
+    x0_m: float
+    y0_m: float
+    vx_mps: float = 0.0
+    vy_mps: float = 0.0
+    w_star_mps: float = 2.56
+    zi_m: float = 1401.0
+    t_birth_s: float = 0.0
+    t_off_s: float = 0.0
+    t_life_s: float = 600.0
+    xi: float = 0.5
+
+    def __post_init__(self) -> None:
+        checks = {
+            "x0_m": check_finite,
+            "y0_m": check_finite,
+            "vx_mps": check_finite,
+            "vy_mps": check_finite,
+            "t_birth_s": check_finite,
+            "w_star_mps": check_positive,
+            "zi_m": check_positive,
+            "t_off_s": check_non_negative,
+            "t_life_s": check_positive,
+        }
+        for name, check in checks.items():
+            object.__setattr__(self, name, check(f"thermal.{name}", getattr(self, name)))
+        object.__setattr__(self, "xi", check_range("thermal.xi", self.xi, 0.0, 1.0, low_open=True))
+
+    @property
+    def t_start_s(self) -> float:
+        """End of latency: the thermal starts to grow."""
+        return self.t_birth_s + self.t_off_s
+
+    @property
+    def t_death_s(self) -> float:
+        return self.t_birth_s + self.t_off_s + self.t_life_s
+
+    def centre_m(self, t_s: float) -> tuple[float, float]:
+        """The drifted centre ``(x, y)`` at ``t_s`` (MODELS.md §2, time counted from birth)."""
+        age = t_s - self.t_birth_s
+        return self.x0_m + self.vx_mps * age, self.y0_m + self.vy_mps * age
+
+
+@dataclass(frozen=True, kw_only=True)
+class ThermalRanges:
+    """``(low, high)`` ranges a random thermal's parameters are drawn from, uniformly. The defaults
+    match the scenario schema's; they are soarlab's choice around Allen's check case, not the paper's."""
+
+    w_star_mps: tuple[float, float] = (2.56, 2.56)
+    zi_m: tuple[float, float] = (1401.0, 1401.0)
+    vx_mps: tuple[float, float] = (0.0, 0.0)
+    vy_mps: tuple[float, float] = (0.0, 0.0)
+    t_off_s: tuple[float, float] = (0.0, 30.0)
+    t_life_s: tuple[float, float] = (300.0, 600.0)
+    xi: tuple[float, float] = (0.2, 0.8)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            pair = getattr(self, f.name)
+            if isinstance(pair, str) or not isinstance(pair, Sequence) or len(pair) != 2:
+                raise ParameterError(f"ranges.{f.name}: expected a (low, high) pair, got {pair!r}")
+            low, high = (self._check_end(f"ranges.{f.name}", value) for value in pair)
+            if low > high:
+                raise ParameterError(f"ranges.{f.name}: expected low <= high, got ({low!r}, {high!r})")
+            object.__setattr__(self, f.name, (low, high))
+
+    @staticmethod
+    def _check_end(name: str, value: object) -> float:
+        field_name = name.removeprefix("ranges.")
+        if field_name in ("w_star_mps", "zi_m", "t_life_s"):
+            return check_positive(name, value)
+        if field_name == "t_off_s":
+            return check_non_negative(name, value)
+        if field_name == "xi":
+            return check_range(name, value, 0.0, 1.0, low_open=True)
+        return check_finite(name, value)
+
+
+@dataclass(frozen=True)
+class ThermalSnapshot:
+    """The thermals present at ``t_s`` (latent ones included, with ``c = 0``), one array entry each.
+
+    ``thermal_id`` is unique over the field's history: scripted thermal ``j`` is ``j``; generation ``g``
+    of random slot ``i`` is ``n_scripted + g * n_thermals + i``. ``slot`` is -1 for scripted thermals.
+    ``r2_m`` is the outer radius (eq. 12, with the floor) at the height asked, 0 above the thermal's
+    ceiling, NaN when no height was given.
+    """
+
+    t_s: float
+    thermal_id: NDArray[np.int64]
+    slot: NDArray[np.int64]
+    x_m: NDArray[np.float64]
+    y_m: NDArray[np.float64]
+    w_star_mps: NDArray[np.float64]
+    zi_m: NDArray[np.float64]
+    c: NDArray[np.float64]
+    r2_m: NDArray[np.float64]
+    thermals: tuple[Thermal, ...]
+
+    def __len__(self) -> int:
+        return len(self.thermals)
+
+
+class _Window:
+    """The thermals present over ``[t_lo, t_hi)`` and their constants as arrays (see module docstring)."""
+
+    __slots__ = (
+        "d", "half_life", "ids", "inv_zi", "n", "rate", "rows", "slots", "t_hi", "t_lo", "t_mid", "thermals",
+        "vx", "vy", "w_star", "xa", "ya", "zi",
+    )  # fmt: skip
+
+    def __init__(self, t_lo: float, t_hi: float, thermals: list[Thermal], ids: list[int], slots: list[int]):
+        self.t_lo, self.t_hi = t_lo, t_hi
+        self.thermals = tuple(thermals)
+        self.n = len(thermals)
+        self.ids = np.array(ids, dtype=np.int64)
+        self.slots = np.array(slots, dtype=np.int64)
+
+        def column(name: str) -> NDArray[np.float64]:
+            return np.array([getattr(th, name) for th in thermals], dtype=float)
+
+        self.vx, self.vy = column("vx_mps"), column("vy_mps")
+        t_birth = column("t_birth_s")
+        self.xa = column("x0_m") - self.vx * t_birth
+        self.ya = column("y0_m") - self.vy * t_birth
+        self.w_star, self.zi = column("w_star_mps"), column("zi_m")
+        self.inv_zi = 1.0 / self.zi
+        t_life = column("t_life_s")
+        self.t_mid = t_birth + column("t_off_s") + 0.5 * t_life
+        self.half_life, self.d, self.rate = life_constants(t_life, column("xi"))
+        columns = (self.xa, self.ya, self.vx, self.vy, self.w_star, self.zi, self.inv_zi, self.t_mid)
+        self.rows = tuple(
+            zip(*(a.tolist() for a in (*columns, self.half_life, self.d, self.rate)), strict=True)
+        )
+
+    def life(self, t: float) -> NDArray[np.float64]:
+        return _life(t, self.t_mid, self.half_life, self.d, self.rate)
+
+
+class ThermalField:
+    """N random thermal slots plus scripted thermals in a disc arena, queried as a wind field.
+
+    See the module docstring for the model, the determinism design and the stationary start. Noise std
+    is per component: ``noise_std_horizontal_mps`` for north and east, ``noise_std_vertical_mps`` for up.
+    ``ambient_wind_mps`` is a uniform (north, east, up) wind added everywhere.
+    """
+
+    def __init__(
+        self,
+        n_thermals: int = 0,
+        *,
+        thermal_seed: np.random.SeedSequence,
+        noise_seed: np.random.SeedSequence,
+        ranges: ThermalRanges | None = None,
+        scripted: Sequence[Thermal] = (),
+        arena_radius_m: float = PAPER_ARENA_RADIUS_M,
+        noise_std_horizontal_mps: float = 0.0,
+        noise_std_vertical_mps: float = 0.0,
+        noise_dt_s: float = 0.001,
+        ambient_wind_mps: Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        if isinstance(n_thermals, bool) or not isinstance(n_thermals, int | np.integer) or n_thermals < 0:
+            raise ParameterError(f"n_thermals: expected an integer >= 0, got {n_thermals!r}")
+        for name, seed in (("thermal_seed", thermal_seed), ("noise_seed", noise_seed)):
+            if not isinstance(seed, np.random.SeedSequence):
+                raise ParameterError(f"{name}: expected a numpy.random.SeedSequence, got {seed!r}")
+        self.n_thermals = int(n_thermals)
+        self.ranges = ThermalRanges() if ranges is None else ranges
+        if not isinstance(self.ranges, ThermalRanges):
+            raise ParameterError(f"ranges: expected a ThermalRanges, got {ranges!r}")
+        self.scripted = tuple(scripted)
+        for j, thermal in enumerate(self.scripted):
+            if not isinstance(thermal, Thermal):
+                raise ParameterError(f"scripted[{j}]: expected a Thermal, got {thermal!r}")
+        self.arena_radius_m = check_positive("arena_radius_m", arena_radius_m)
+        self.area_m2 = math.pi * self.arena_radius_m**2
+        horizontal = check_non_negative("noise_std_horizontal_mps", noise_std_horizontal_mps)
+        vertical = check_non_negative("noise_std_vertical_mps", noise_std_vertical_mps)
+        self._noise_std = np.array([horizontal, horizontal, vertical])
+        self.noise_dt_s = check_positive("noise_dt_s", noise_dt_s)
+        if len(ambient_wind_mps) != 3:
+            raise ParameterError(f"ambient_wind_mps: expected (north, east, up), got {ambient_wind_mps!r}")
+        self.ambient_wind_mps = tuple(
+            check_finite(f"ambient_wind_mps[{i}]", value) for i, value in enumerate(ambient_wind_mps)
+        )
+        self._ambient = np.array(self.ambient_wind_mps)
+        self._check_fits_in_arena()
+
+        self._thermal_seed = thermal_seed
+        self._noise_seed = noise_seed
+        self._has_noise = bool(np.any(self._noise_std > 0.0))
+        self._inv_noise_dt = 1.0 / self.noise_dt_s
+        self._noise_blocks: dict[int, NDArray[np.float64]] = {}
+        self._chains: list[list[Thermal]] = [[self._draw(i, 0, 0.0)] for i in range(self.n_thermals)]
+        self._deaths: list[list[float]] = [[chain[0].t_death_s] for chain in self._chains]
+        self._windows: list[_Window] = []
+
+    # --- construction helpers --------------------------------------------------------------------------
+
+    @classmethod
+    def from_seed(cls, seed: int, n_thermals: int = 0, **options: Any) -> ThermalField:
+        """The field of scenario seed ``seed``: its "thermals" and "noise" streams (soarlab.seeding)."""
+        return cls(
+            n_thermals,
+            thermal_seed=seed_sequence(seed, "thermals"),
+            noise_seed=seed_sequence(seed, "noise"),
+            **options,
+        )
+
+    @classmethod
+    def from_config(
+        cls,
+        config: AtmosphereConfig,
+        *,
+        arena_radius_m: float,
+        thermal_seed: np.random.SeedSequence,
+        noise_seed: np.random.SeedSequence,
+    ) -> ThermalField:
+        """The field of a validated scenario's ``atmosphere`` section (soarlab.scenario.schema)."""
+        thermals = config.thermals
+        ranges = ThermalRanges(
+            **{f.name: tuple(getattr(thermals.ranges, f.name)) for f in fields(ThermalRanges)}
+        )
+        scripted = tuple(
+            Thermal(
+                x0_m=s.x_m,
+                y0_m=s.y_m,
+                vx_mps=s.vx_mps,
+                vy_mps=s.vy_mps,
+                w_star_mps=s.w_star_mps,
+                zi_m=s.zi_m,
+                t_birth_s=s.t_birth_s,
+                t_off_s=s.t_off_s,
+                t_life_s=s.t_life_s,
+                xi=s.xi,
+            )
+            for s in thermals.scripted
+        )
+        wind = config.wind_mps
+        return cls(
+            thermals.count,
+            thermal_seed=thermal_seed,
+            noise_seed=noise_seed,
+            ranges=ranges,
+            scripted=scripted,
+            arena_radius_m=arena_radius_m,
+            noise_std_horizontal_mps=config.noise.horizontal_std_mps,
+            noise_std_vertical_mps=config.noise.vertical_std_mps,
+            noise_dt_s=config.noise.dt_s,
+            ambient_wind_mps=(wind.north_mps, wind.east_mps, wind.up_mps),
+        )
+
+    def _check_fits_in_arena(self) -> None:
+        """The sink's denominator ``A - sum pi r2bar^2`` must stay positive at every height and time.
+
+        ``r2bar`` is largest at ``h = 0.9`` (see ``max_mean_radius_m``), so the worst case is every
+        random slot at the top of ``ranges.zi_m`` plus the most scripted thermals present at once.
+        """
+        per_slot = math.pi * float(max_mean_radius_m(self.ranges.zi_m[1])) ** 2
+        scripted_area = [math.pi * float(max_mean_radius_m(th.zi_m)) ** 2 for th in self.scripted]
+        worst_scripted = 0.0
+        for th in self.scripted:
+            at_birth = sum(
+                area
+                for other, area in zip(self.scripted, scripted_area, strict=True)
+                if other.t_birth_s <= th.t_birth_s < other.t_death_s
+            )
+            worst_scripted = max(worst_scripted, at_birth)
+        covered = self.n_thermals * per_slot + worst_scripted
+        if covered >= self.area_m2:
+            raise ParameterError(
+                f"n_thermals: {self.n_thermals} random thermals (zi_m up to {self.ranges.zi_m[1]:g}, "
+                f"pi r2bar^2 up to {per_slot:.0f} m^2 each at 0.9 zi) plus {worst_scripted:.0f} m^2 of "
+                f"scripted thermals cover {covered:.0f} m^2, which reaches the arena area "
+                f"A = pi {self.arena_radius_m:g}^2 = {self.area_m2:.0f} m^2; expected less than A "
+                "(use fewer thermals, a lower zi_m or a larger arena)"
+            )
+
+    def _draw(self, slot: int, generation: int, t_birth_s: float) -> Thermal:
+        """Generation ``generation`` of ``slot``, from its own seed (see the module docstring)."""
+        seed = self._thermal_seed
+        sequence = np.random.SeedSequence(
+            seed.entropy, spawn_key=(*seed.spawn_key, slot, generation), pool_size=seed.pool_size
+        )
+        rng = np.random.Generator(np.random.PCG64(sequence))
+        if generation > 0:
+            return Thermal(t_birth_s=t_birth_s, **self._draw_parameters(rng))
+        longest = self.ranges.t_off_s[1] + self.ranges.t_life_s[1]
+        while True:  # length-biased draw: accept with probability L / L_max
+            parameters = self._draw_parameters(rng)
+            cycle = parameters["t_off_s"] + parameters["t_life_s"]
+            if rng.uniform() * longest < cycle:
+                return Thermal(t_birth_s=-rng.uniform() * cycle, **parameters)
+
+    def _draw_parameters(self, rng: np.random.Generator) -> dict[str, float]:
+        ranges = self.ranges
+        radius = self.arena_radius_m * math.sqrt(rng.uniform())
+        angle = 2.0 * math.pi * rng.uniform()
+        drawn = {"x0_m": radius * math.cos(angle), "y0_m": radius * math.sin(angle)}
+        for name in ("vx_mps", "vy_mps", "w_star_mps", "zi_m", "t_off_s", "t_life_s", "xi"):
+            low, high = getattr(ranges, name)
+            drawn[name] = float(rng.uniform(low, high))
+        return drawn
+
+    # --- the present thermals ----------------------------------------------------------------------------
+
+    def _generation_at(self, slot: int, t: float) -> tuple[int, Thermal]:
+        chain, deaths = self._chains[slot], self._deaths[slot]
+        while deaths[-1] <= t:
+            newborn = self._draw(slot, len(chain), deaths[-1])
+            chain.append(newborn)
+            deaths.append(newborn.t_death_s)
+        generation = bisect.bisect_right(deaths, t)
+        return generation, chain[generation]
+
+    def _window_at(self, t: float) -> _Window:
+        for window in self._windows:
+            if window.t_lo <= t < window.t_hi:
+                return window
+        t_lo, t_hi = -math.inf, math.inf
+        present: list[Thermal] = []
+        ids: list[int] = []
+        slots: list[int] = []
+        for j, thermal in enumerate(self.scripted):
+            if t < thermal.t_birth_s:
+                t_hi = min(t_hi, thermal.t_birth_s)
+            elif t >= thermal.t_death_s:
+                t_lo = max(t_lo, thermal.t_death_s)
+            else:
+                present.append(thermal)
+                ids.append(j)
+                slots.append(-1)
+                t_lo, t_hi = max(t_lo, thermal.t_birth_s), min(t_hi, thermal.t_death_s)
+        for i in range(self.n_thermals):
+            generation, thermal = self._generation_at(i, t)
+            present.append(thermal)
+            ids.append(len(self.scripted) + generation * self.n_thermals + i)
+            slots.append(i)
+            t_lo, t_hi = max(t_lo, thermal.t_birth_s), min(t_hi, thermal.t_death_s)
+        window = _Window(t_lo, t_hi, present, ids, slots)
+        self._windows = [window, *self._windows[: _WINDOW_CACHE - 1]]
+        return window
+
+    def thermals_at(self, t_s: float, z_m: float | None = None) -> ThermalSnapshot:
+        """The thermals present at ``t_s`` with their drifted centres and life coefficients."""
+        t = _check_time(t_s)
+        window = self._window_at(t)
+        if z_m is None:
+            r2 = np.full(window.n, np.nan)
+        else:
+            h = max(check_finite("z_m", z_m), 0.0) * window.inv_zi
+            r2 = np.maximum(R2_FLOOR_M, 0.102 * np.cbrt(h) * (1.0 - 0.25 * h) * window.zi) * (h <= CEILING_H)
+        return ThermalSnapshot(
+            t_s=t,
+            thermal_id=window.ids.copy(),
+            slot=window.slots.copy(),
+            x_m=window.xa + window.vx * t,
+            y_m=window.ya + window.vy * t,
+            w_star_mps=window.w_star.copy(),
+            zi_m=window.zi.copy(),
+            c=window.life(t),
+            r2_m=r2,
+            thermals=window.thermals,
+        )
+
+    def thermal_records(self, t_s: float, z_m: float | None = None) -> list[tuple[float, ...]]:
+        """Log rows ``(t_s, thermal_id, x_m, y_m, w_star_mps, zi_m, c, r2_m)`` of :meth:`thermals_at`."""
+        snap = self.thermals_at(t_s, z_m)
+        return [
+            (
+                snap.t_s,
+                float(snap.thermal_id[k]),
+                *(float(a[k]) for a in (snap.x_m, snap.y_m, snap.w_star_mps, snap.zi_m, snap.c, snap.r2_m)),
+            )
+            for k in range(len(snap))
+        ]
+
+    # --- queries -----------------------------------------------------------------------------------------
+
+    def wind_at(self, position_m: ArrayLike, t_s: float, *, noise: bool = True) -> NDArray[np.float64]:
+        """The wind (north, east, up) in m/s at earth-frame positions of shape (..., 3) (x north, y east,
+        z up): ambient wind, thermals with the environment sink, and (if ``noise``) the noise."""
+        t = _check_time(t_s)
+        points = _points(position_m)
+        base = self._ambient + self.noise_mps(t) if noise and self._has_noise else self._ambient
+        if points.shape == (3,):
+            window = self._window_at(t)
+            x, y, z = points.tolist()
+            wind = base.copy()
+            if window.n:
+                wind[2] += self._point_vertical(window, x, y, z, t)
+            return wind
+        flat = points.reshape(-1, 3)
+        wind = np.empty_like(flat)
+        wind[:] = base
+        wind[:, 2] += self._vertical(flat, t)
+        return wind.reshape(points.shape)
+
+    def updraft_at(self, position_m: ArrayLike, t_s: float, *, noise: bool = True) -> NDArray[np.float64]:
+        """The 'up' component of :meth:`wind_at`, shape ``position_m.shape[:-1]``."""
+        t = _check_time(t_s)
+        points = _points(position_m)
+        up = self._vertical(points.reshape(-1, 3), t) + self._ambient[2]
+        if noise and self._has_noise:
+            up += self.noise_mps(t)[2]
+        return up.reshape(points.shape[:-1])
+
+    def environment_sink_mps(self, z_m: ArrayLike, t_s: float) -> NDArray[np.float64]:
+        """The environment sink ``we`` (eq. 21) of the thermals present at ``t_s``, at heights ``z_m``
+        (any shape); it is the same everywhere in the arena at one height."""
+        t = _check_time(t_s)
+        z = np.asarray(z_m, dtype=float)
+        window = self._window_at(t)
+        if window.n == 0:
+            return np.zeros(z.shape)
+        h = np.maximum(z[..., np.newaxis] * window.inv_zi, 0.0)
+        numerator, covered = _sink_sums(_heights(h, window.w_star, window.zi), window.life(t))
+        return np.minimum(0.0, -numerator / (self.area_m2 - covered))
+
+    def noise_mps(self, t_s: float) -> NDArray[np.float64]:
+        """The noise (north, east, up) added at ``t_s`` (constant over each ``noise_dt_s`` interval)."""
+        k = math.floor(_check_time(t_s) * self._inv_noise_dt + _INTERVAL_EPS)
+        block, row = divmod(k, NOISE_BLOCK)
+        values = self._noise_blocks.get(block)
+        if values is None:
+            seed = self._noise_seed
+            sequence = np.random.SeedSequence(
+                seed.entropy, spawn_key=(*seed.spawn_key, block), pool_size=seed.pool_size
+            )
+            values = np.random.Generator(np.random.PCG64(sequence)).standard_normal((NOISE_BLOCK, 3))
+            values *= self._noise_std
+            if len(self._noise_blocks) >= _WINDOW_CACHE:
+                self._noise_blocks.pop(next(iter(self._noise_blocks)))
+            self._noise_blocks[block] = values
+        return values[row]
+
+    def _vertical(self, points: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+        """Thermals and sink, the blend of MODELS.md §1, at points of shape (M, 3)."""
+        window = self._window_at(t)
+        if window.n == 0:
+            return np.zeros(len(points))
+        if len(points) == 1:
+            x, y, z = points[0].tolist()
+            return np.array([self._point_vertical(window, x, y, z, t)])
+        c = window.life(t)
+        r = np.hypot(
+            points[:, 0:1] - (window.xa + window.vx * t), points[:, 1:2] - (window.ya + window.vy * t)
+        )
+        h = np.maximum(points[:, 2:3] * window.inv_zi, 0.0)
+        return _blend(r, h, window.w_star, window.zi, c, self.area_m2)
+
+    def _point_vertical(self, window: _Window, x: float, y: float, z: float, t: float) -> float:
+        """:meth:`_vertical` at one point in plain floats (see ``allen._point_heights``): the loop's case."""
+        numerator = covered = 0.0
+        acting = []
+        for xa, ya, vx, vy, w_star, zi, inv_zi, t_mid, half_life, d, rate in window.rows:
+            h = z * inv_zi
+            if not 0.0 < h <= CEILING_H:
+                continue
+            w_bar, r2bar, swd = _point_heights(h, w_star, zi)
+            disc = math.pi * r2bar**2
+            covered += disc
+            c = _point_life(t, t_mid, half_life, d, rate)
+            if c > 0.0:
+                numerator += c * w_bar * (1.0 - swd) * disc
+                r = math.hypot(x - (xa + vx * t), y - (ya + vy * t))
+                acting.append((c, r, w_bar, r2bar, swd))
+        we = min(0.0, -numerator / (self.area_m2 - covered))
+        return we + sum(
+            c * _point_contribution(r, w_bar, r2bar, swd, we) for c, r, w_bar, r2bar, swd in acting
+        )
+
+
+def _check_time(t_s: float) -> float:
+    t = float(t_s)
+    if not 0.0 <= t < math.inf:
+        raise ParameterError(f"t_s: expected a finite time >= 0 s (the field starts at 0), got {t_s!r}")
+    return t
+
+
+def _points(position_m: ArrayLike) -> NDArray[np.float64]:
+    points = np.asarray(position_m, dtype=float)
+    if points.ndim == 0 or points.shape[-1] != 3:
+        raise ParameterError(
+            f"position_m: expected shape (..., 3) (north, east, up), got shape {points.shape}"
+        )
+    return points

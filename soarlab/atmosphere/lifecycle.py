@@ -1,0 +1,58 @@
+"""The paper's thermal life cycle: the coefficient ``c_xi(t)`` that multiplies a thermal (MODELS.md §2).
+
+A thermal born at ``t0`` waits ``t_off`` (latency, ``c = 0``), then lives ``t_life``: it grows, holds
+``c = 1`` (maturity) and fades off, with shape ``xi`` in (0, 1]. With
+``tau = t - t0 - t_off - t_life/2``, ``T' = (1 + xi) / t_life`` and ``D = (1 - xi) / (2 T')``:
+
+    c = 1                                        if |tau| <= D
+    c = (1 + cos(pi T' (|tau| - D) / xi)) / 2    if D < |tau| <= t_life / 2
+    c = 0                                        otherwise
+
+At ``|tau| = t_life/2`` the cosine's argument is ``pi T' (t_life/2 - D) / xi = pi``, so ``c`` is
+continuous at birth and death; ``xi = 1`` is a raised cosine over the whole life, ``xi -> 0`` a top hat.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from soarlab.atmosphere.allen import _finite, _first_bad, _non_negative, _positive
+from soarlab.errors import ParameterError
+
+
+def life_coefficient(
+    t_s: ArrayLike, t_birth_s: ArrayLike, t_off_s: ArrayLike, t_life_s: ArrayLike, xi: ArrayLike
+) -> NDArray[np.float64]:
+    """``c_xi(t)`` of MODELS.md §2 (formula in the module docstring); all arguments broadcast."""
+    xi_array = _finite("xi", xi)
+    bad = (xi_array <= 0.0) | (xi_array > 1.0)
+    if np.any(bad):
+        raise ParameterError(f"xi: must be in (0, 1], got {_first_bad(xi_array, bad)!r}")
+    t_life = _positive("t_life_s", t_life_s)
+    t_mid = _finite("t_birth_s", t_birth_s) + _non_negative("t_off_s", t_off_s) + 0.5 * t_life
+    constants = life_constants(t_life, xi_array)
+    return _life(_finite("t_s", t_s), t_mid, *constants)
+
+
+def life_constants(t_life_s: NDArray, xi: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """``(t_life/2, D, pi T'/xi)``: what :func:`_life` needs besides the mid-life time (unchecked)."""
+    t_prime = (1.0 + xi) / t_life_s
+    return 0.5 * t_life_s, (1.0 - xi) / (2.0 * t_prime), math.pi * t_prime / xi
+
+
+def _life(t: ArrayLike, t_mid: NDArray, half_life: NDArray, d: NDArray, rate: NDArray) -> NDArray:
+    """The unchecked core: ``c`` from ``|tau| = |t - t_mid|`` and :func:`life_constants`."""
+    a = np.abs(t - t_mid)
+    fade = 0.5 + 0.5 * np.cos(rate * np.maximum(a - d, 0.0))
+    return np.where(a <= half_life, fade, 0.0)
+
+
+def _point_life(t: float, t_mid: float, half_life: float, d: float, rate: float) -> float:
+    """:func:`_life` for one thermal, in plain floats."""
+    a = abs(t - t_mid)
+    if a > half_life:
+        return 0.0
+    return 0.5 + 0.5 * math.cos(rate * max(a - d, 0.0))
