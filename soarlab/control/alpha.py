@@ -1,0 +1,103 @@
+"""The angle-of-attack policy every controller uses: alpha is not a learned action (MODELS.md §4).
+
+Either held (default: the airframe's best-glide alpha, supplied by the caller), or a low-level damping
+loop on the flight-path rate, the paper's suggestion (section 7) for the phugoid:
+
+    alpha = clip(alpha_0 - k_q * gammadot, alpha_0 - authority, alpha_0 + authority).
+
+``gammadot > 0`` (flight path curving up, phugoid climbing) lowers alpha and so the lift, which opposes
+the motion. ``k_q`` is in seconds (radians of alpha per rad/s of flight-path rate).
+
+A third policy, ``AirRelativeAlpha``, holds the *air-relative* angle of attack instead, as a statically
+stable glider trims (or an alpha-vane loop would). Beeler's alpha is relative to the inertial velocity,
+so a held alpha gains ``w / V`` in an updraft ``w``: entering a 2 m/s core at 15 m/s adds about 8 deg,
+enough to pull the point mass up into a stall (seen in ``scenarios/thermal_death.yaml``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+from soarlab.aircraft.base import AircraftState
+from soarlab.errors import check_finite, check_non_negative, check_positive
+
+
+@runtime_checkable
+class AlphaPolicy(Protocol):
+    def alpha_rad(self, state: AircraftState) -> float:
+        """The angle of attack to command in ``state``."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class ConstantAlpha:
+    """Hold one angle of attack."""
+
+    alpha_0_rad: float
+
+    def __post_init__(self) -> None:
+        check_finite("alpha_0_rad", self.alpha_0_rad)
+
+    def alpha_rad(self, state: AircraftState) -> float:
+        return self.alpha_0_rad
+
+
+@dataclass(frozen=True, slots=True)
+class GammadotDamping:
+    """``alpha = alpha_0 - k_q gammadot``, clipped to ``alpha_0 +- authority_rad`` (paper section 7).
+
+    A default gain of about ``CL V / (g CLalpha)`` (0.2 s for the Beeler glider at best glide) makes the
+    lift change caused by ``gammadot`` of the order of the weight change that drives it.
+    """
+
+    alpha_0_rad: float
+    k_q_s: float = 0.2
+    authority_rad: float = 0.05
+
+    def __post_init__(self) -> None:
+        check_finite("alpha_0_rad", self.alpha_0_rad)
+        check_non_negative("alpha_k_q_s", self.k_q_s)
+        check_positive("alpha_authority_rad", self.authority_rad)
+
+    def alpha_rad(self, state: AircraftState) -> float:
+        delta = -self.k_q_s * state.gammadot_radps
+        limit = self.authority_rad
+        return self.alpha_0_rad + (limit if delta > limit else -limit if delta < -limit else delta)
+
+
+@dataclass(frozen=True, slots=True)
+class AirRelativeAlpha:
+    """Command the inertial alpha that makes the air-relative alpha equal ``alpha_0``.
+
+    When the state carries a vane reading ``alpha_air_rad``, the wind's share of the angle is
+    ``alpha_air - alpha`` and the command is ``alpha_0 - (alpha_air - alpha)``. Otherwise it is computed
+    from the reported wind ``W``: with ``beta = 0`` and the trajectory/wind axes of
+    ``soarlab.aircraft.point_mass`` the air-relative velocity in body axes is the vector
+    ``(V - W.e_V, W.n_up)`` rotated by alpha, with ``n_up = sin(mu) e_chi + cos(mu) e_gamma`` (the lift
+    direction), so exactly ``alpha_w = alpha + atan2(W.n_up, V - W.e_V)`` (approximate with sideslip).
+    Either way the wind's share is that of the state's own attitude, one control period old.
+    """
+
+    alpha_0_rad: float
+
+    def __post_init__(self) -> None:
+        check_finite("alpha_0_rad", self.alpha_0_rad)
+
+    def alpha_rad(self, state: AircraftState) -> float:
+        vane = getattr(state, "alpha_air_rad", math.nan)
+        if math.isfinite(vane):
+            return self.alpha_0_rad - (vane - state.alpha_rad)
+        return self.alpha_0_rad - wind_angle_of_attack_rad(state)
+
+
+def wind_angle_of_attack_rad(state: AircraftState) -> float:
+    """``atan2(W.n_up, V - W.e_V)``: what the wind adds to alpha at zero sideslip (see AirRelativeAlpha)."""
+    sg, cg = math.sin(state.gamma_rad), math.cos(state.gamma_rad)
+    sc, cc = math.sin(state.chi_rad), math.cos(state.chi_rad)
+    sm, cm = math.sin(state.mu_rad), math.cos(state.mu_rad)
+    wn, we, wu = state.wind_north_mps, state.wind_east_mps, state.wind_up_mps
+    along = wn * cg * cc + we * cg * sc + wu * sg
+    up = sm * (-wn * sc + we * cc) + cm * (-wn * sg * cc - we * sg * sc + wu * cg)
+    return math.atan2(up, state.V_mps - along)

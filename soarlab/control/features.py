@@ -1,0 +1,229 @@
+"""The Q-learner's observation, its normalisation and its 15 quadratic basis functions (MODELS.md §4).
+
+The observation is ``(zdot, gammadot, mu, beta)`` (paper section 5.2). Each variable is squashed by
+
+    n(x) = 2 / (1 + exp(-x ln(99) / s)) - 1 = tanh(x ln(99) / (2 s)),
+
+which maps ``+-s`` to ``+-0.98`` (MODELS.md §4), with one scale ``s`` per variable. The basis functions
+are all monomials of degree 0 to 2 of four normalised variables ``x1..x4``, in graded lexicographic order:
+
+    1, x1, x2, x3, x4, x1^2, x1 x2, x1 x3, x1 x4, x2^2, x2 x3, x2 x4, x3^2, x3 x4, x4^2.
+
+With ``x0 = 1`` these are the products ``x_p x_q`` over ``0 <= p <= q <= 4``.
+
+How the action enters ``phi(s, a)`` is not said in the paper; three readings are offered by name.
+``eff_dmu_a`` is action a's bank increment *after clipping* the commanded bank to ``+-mu_max``
+(``clip(mu_cmd + dmu_a) - mu_cmd``), likewise ``eff_dbeta_a``; an action blocked by a limit therefore has
+the same features as the zero increment.
+
+- ``post_action`` (default, the reading that fits the paper's single theta of 15): one theta of 15 over
+  ``x = (n(zdot), n(gammadot), n(mu + eff_dmu_a), n(beta + eff_dbeta_a))``, 9 actions.
+- ``per_action``: 9 thetas of 15 (shape (9, 15)), ``Q(s, a) = theta_a . phi(s)`` with
+  ``x = (n(zdot), n(gammadot), n(mu), n(beta))``, 9 actions.
+- ``increment``: bank only. One theta of 15 over ``x = (n(zdot), n(gammadot), n(mu), k_a)`` where
+  ``k_a = eff_dmu_a / dmu`` in ``[-1, 1]`` is the bank increment in units of ``dmu`` (not squashed: it is
+  bounded already). The three actions are ``{-dmu, 0, +dmu}`` on the bank; sideslip is not learned and is
+  commanded 0 (coordinated flight). ``Q`` is then quadratic in the increment, so the greedy direction
+  ``sign(dQ/dk)`` is a linear function of the state's features instead of being scaled down by ``dmu``.
+
+``mu`` and ``beta`` in ``x`` are the *measured* angles of the state (identical to the commanded ones on
+the point mass); the controller increments its own commanded pair (see ``q_learning.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+
+from soarlab.errors import ParameterError, check_positive
+from soarlab.units import RAD_PER_DEG
+
+LN99: Final = math.log(99.0)
+N_VARIABLES: Final = 4
+N_FEATURES: Final = 15
+PAIRS_P, PAIRS_Q = np.triu_indices(N_VARIABLES + 1)
+"""Feature k is ``x[PAIRS_P[k]] * x[PAIRS_Q[k]]`` with ``x[0] = 1``."""
+FEATURE_NAMES: Final = (
+    "1", "x1", "x2", "x3", "x4", "x1^2", "x1*x2", "x1*x3", "x1*x4", "x2^2", "x2*x3", "x2*x4", "x3^2",
+    "x3*x4", "x4^2",
+)  # fmt: skip
+
+STEPS: Final = (-1, 0, 1)
+"""Increment index -> sign; action ``a = 3 i + j`` is bank step ``STEPS[i]``, sideslip step ``STEPS[j]``."""
+
+
+def squash(x: float, scale: float) -> float:
+    """``n(x) = 2 / (1 + exp(-x ln(99) / s)) - 1``, written as the equal ``tanh(x ln(99) / (2 s))``
+    (MODELS.md §4)."""
+    return math.tanh(x * LN99 / (2.0 * scale))
+
+
+def quadratic_features(x1: float, x2: float, x3: float, x4: float) -> np.ndarray:
+    """The 15 monomials of degree 0..2 of four variables, in the module's order (reference version)."""
+    x = np.array([1.0, x1, x2, x3, x4])
+    return x[PAIRS_P] * x[PAIRS_Q]
+
+
+@dataclass(frozen=True, slots=True)
+class ObservationScales:
+    """One sigmoid scale per observed variable: ``+-scale`` maps to ``+-0.98``.
+
+    The paper gives none. Defaults, for the Beeler glider near its best-glide speed (about 16 m/s,
+    sink about 0.7 m/s, L/D about 23, from ``BeelerAirframe``):
+
+    - ``zdot_mps = 5``: climb in the strongest Allen thermal of the paper (peak about 2.7 m/s, so about
+      +2 m/s net) plus phugoid swings of 1-2 m/s stay below 4 m/s, i.e. inside ``|n| < 0.9``, so the
+      features are not saturated where the decisions are made.
+    - ``gammadot_radps = 0.5``: the phugoid (period ``sqrt(2) pi V / g``, about 7 s, angular frequency
+      0.9 rad/s) with flight-path swings of 0.1-0.2 rad gives 0.1-0.2 rad/s; a 2 m/s gust at 16 m/s
+      changes the angle of attack by 0.12 rad and gives transient rates near 0.7 rad/s, at the edge.
+    - ``mu_rad``, ``beta_rad`` = the paper's limits (25 and 45 deg): the commandable range maps onto
+      ``+-0.98``, the same span the two rates use over their typical ranges, so all features have
+      comparable size and one learning rate suits them all.
+    """
+
+    zdot_mps: float = 5.0
+    gammadot_radps: float = 0.5
+    mu_rad: float = 25.0 * RAD_PER_DEG
+    beta_rad: float = 45.0 * RAD_PER_DEG
+
+    def __post_init__(self) -> None:
+        for name in ("zdot_mps", "gammadot_radps", "mu_rad", "beta_rad"):
+            check_positive(f"scale_{name}", getattr(self, name))
+
+    def gains(self) -> tuple[float, float, float, float]:
+        """``ln(99) / (2 s)`` per variable, so that ``n(x) = tanh(gain x)``."""
+        return (
+            LN99 / (2.0 * self.zdot_mps),
+            LN99 / (2.0 * self.gammadot_radps),
+            LN99 / (2.0 * self.mu_rad),
+            LN99 / (2.0 * self.beta_rad),
+        )
+
+
+class Reading:
+    """How the action enters the features (see the module docstring). Subclasses fill, per action, the
+    variables ``x = (1, x1, x2, x3, x4)`` into the rows of ``X``; ``features`` turns them into ``phi``.
+
+    ``X`` has one row per action, except for ``per_action`` where all actions share one row.
+    """
+
+    name: str = ""
+    n_actions: int = 9
+    theta_shape: tuple[int, ...] = (N_FEATURES,)
+    n_rows: int = 9
+
+    def __init__(self, scales: ObservationScales, dmu_rad: float) -> None:
+        self._gz, self._gg, self._gm, self._gb = scales.gains()
+        self._dmu_rad = dmu_rad
+        self._left = np.empty((self.n_rows, N_FEATURES))
+        self._right = np.empty((self.n_rows, N_FEATURES))
+
+    def new_buffers(self) -> tuple[np.ndarray, np.ndarray]:
+        """``X`` (rows x 5, first column 1) and ``F`` (rows x 15), allocated once by the caller."""
+        return np.ones((self.n_rows, N_VARIABLES + 1)), np.empty((self.n_rows, N_FEATURES))
+
+    def fill(
+        self,
+        X: np.ndarray,
+        zdot_mps: float,
+        gammadot_radps: float,
+        mu_rad: float,
+        beta_rad: float,
+        eff_dmu_rad: tuple[float, float, float],
+        eff_dbeta_rad: tuple[float, float, float],
+    ) -> None:
+        raise NotImplementedError
+
+    def features(self, X: np.ndarray, F: np.ndarray) -> None:
+        """``F[r, k] = X[r, p_k] X[r, q_k]``: the 15 monomials of every row, without allocating."""
+        X.take(PAIRS_P, axis=1, out=self._left)
+        X.take(PAIRS_Q, axis=1, out=self._right)
+        np.multiply(self._left, self._right, out=F)
+
+    def q_values(self, theta: np.ndarray, F: np.ndarray, out: np.ndarray) -> None:
+        """``Q(s, a) = theta . phi(s, a)`` for every action."""
+        np.dot(F, theta, out=out)
+
+    def row(self, action: int) -> int:
+        """Row of ``F`` holding ``phi(s, action)``."""
+        return action
+
+    def add(self, theta: np.ndarray, action: int, phi: np.ndarray, step: float) -> None:
+        """``theta <- theta + step * phi`` on the parameters of ``Q(., action)``."""
+        theta += step * phi
+
+
+class PostActionReading(Reading):
+    """One theta of 15 over the post-action bank and sideslip."""
+
+    name = "post_action"
+
+    def fill(self, X, zdot_mps, gammadot_radps, mu_rad, beta_rad, eff_dmu_rad, eff_dbeta_rad) -> None:
+        X[:, 1] = math.tanh(self._gz * zdot_mps)
+        X[:, 2] = math.tanh(self._gg * gammadot_radps)
+        gm, gb = self._gm, self._gb
+        tanh = math.tanh
+        m0 = tanh(gm * (mu_rad + eff_dmu_rad[0]))
+        m1 = tanh(gm * (mu_rad + eff_dmu_rad[1]))
+        m2 = tanh(gm * (mu_rad + eff_dmu_rad[2]))
+        b0 = tanh(gb * (beta_rad + eff_dbeta_rad[0]))
+        b1 = tanh(gb * (beta_rad + eff_dbeta_rad[1]))
+        b2 = tanh(gb * (beta_rad + eff_dbeta_rad[2]))
+        X[:, 3] = (m0, m0, m0, m1, m1, m1, m2, m2, m2)
+        X[:, 4] = (b0, b1, b2, b0, b1, b2, b0, b1, b2)
+
+
+class PerActionReading(Reading):
+    """Nine thetas of 15 over the current observation."""
+
+    name = "per_action"
+    theta_shape = (9, N_FEATURES)
+    n_rows = 1
+
+    def fill(self, X, zdot_mps, gammadot_radps, mu_rad, beta_rad, eff_dmu_rad, eff_dbeta_rad) -> None:
+        X[0, 1] = math.tanh(self._gz * zdot_mps)
+        X[0, 2] = math.tanh(self._gg * gammadot_radps)
+        X[0, 3] = math.tanh(self._gm * mu_rad)
+        X[0, 4] = math.tanh(self._gb * beta_rad)
+
+    def q_values(self, theta: np.ndarray, F: np.ndarray, out: np.ndarray) -> None:
+        np.dot(theta, F[0], out=out)
+
+    def row(self, action: int) -> int:
+        return 0
+
+    def add(self, theta: np.ndarray, action: int, phi: np.ndarray, step: float) -> None:
+        theta[action] += step * phi
+
+
+class IncrementReading(Reading):
+    """One theta of 15 over the observation with the bank increment ``k_a`` in place of ``beta``."""
+
+    name = "increment"
+    n_actions = 3
+    n_rows = 3
+
+    def fill(self, X, zdot_mps, gammadot_radps, mu_rad, beta_rad, eff_dmu_rad, eff_dbeta_rad) -> None:
+        X[:, 1] = math.tanh(self._gz * zdot_mps)
+        X[:, 2] = math.tanh(self._gg * gammadot_radps)
+        X[:, 3] = math.tanh(self._gm * mu_rad)
+        inv = 1.0 / self._dmu_rad
+        X[:, 4] = (eff_dmu_rad[0] * inv, eff_dmu_rad[1] * inv, eff_dmu_rad[2] * inv)
+
+
+READINGS: Final[dict[str, type[Reading]]] = {
+    cls.name: cls for cls in (PostActionReading, PerActionReading, IncrementReading)
+}
+
+
+def make_reading(name: str, scales: ObservationScales, dmu_rad: float) -> Reading:
+    """The named reading, or ParameterError listing the known ones."""
+    try:
+        cls = READINGS[name]
+    except (KeyError, TypeError):
+        raise ParameterError(f"reading: expected one of {sorted(READINGS)}, got {name!r}") from None
+    return cls(scales, dmu_rad)
