@@ -78,6 +78,8 @@ class AircraftState:
 
     ``energy_height_m`` is ``z + V^2 / (2 g)`` with the inertial speed; ``energy_rate_mps`` its
     time derivative, the paper's reward. ``wind_*_mps`` is the wind felt at the aircraft.
+    ``alpha_air_rad``/``beta_air_rad`` are the angles to the air-relative velocity, what a vane on
+    board would read; in wind they differ from ``alpha_rad``/``beta_rad`` (MODELS.md §3).
     """
 
     t_s: float
@@ -99,6 +101,8 @@ class AircraftState:
     wind_east_mps: float
     wind_up_mps: float
     status: FlightStatus = FlightStatus.FLYING
+    alpha_air_rad: float = math.nan
+    beta_air_rad: float = math.nan
 
     @property
     def position_m(self) -> np.ndarray:

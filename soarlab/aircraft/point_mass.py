@@ -361,6 +361,8 @@ class PointMassGlider:
             wind_east_mps=we,
             wind_up_mps=wu,
             status=status,
+            alpha_air_rad=r[6],
+            beta_air_rad=r[7],
         )
         self._x, self._t_s, self._state = x, t_s, state
         self._k_angles, self._k_now = angles, r[:6]
