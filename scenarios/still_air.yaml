@@ -16,4 +16,19 @@ atmosphere:
   noise: {horizontal_std_mps: 0.0, vertical_std_mps: 0.1, dt_s: 0.001}
 controller:
   type: qlearning
+  # The paper's settings (section 6). mu_max and beta_max look swapped in the paper (MODELS.md §4);
+  # they are kept as published.
+  params:
+    epsilon: 0.01
+    learning_rate: 0.001
+    discount: 0.99
+    dmu_deg: 0.003
+    dbeta_deg: 0.003
+    mu_max_deg: 25
+    beta_max_deg: 45
+    reading: post_action
+  # Alpha is not an action. Held relative to the air (as a stable airframe weathercocks); Beeler's
+  # inertial-referenced hold (mode: constant) pitches the glider up into the 12 deg stall limit in
+  # these thermals. See docs/REPRODUCTION.md.
+  alpha: {mode: air_relative}
 logging: {rate_hz: 50}

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from soarlab import __version__
 from soarlab.errors import SoarlabError
 
-COMMANDS = ("polar",)
+COMMANDS = ("polar", "run", "validate")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -31,6 +31,7 @@ from soarlab.errors import SoarlabError
 
 TABLE_SUFFIX = {"parquet": ".parquet", "csv": ".csv"}
 MANIFEST = "manifest.json"
+FILE_MODE = 0o644
 SUMMARY = "summary.json"
 
 
@@ -41,6 +42,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> Path:
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
+        os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -118,6 +120,7 @@ class TableWriter:
                 empty = pa.table({name: pa.array([], pa.float64()) for name in self.columns})
                 self._writer = pq.ParquetWriter(self._tmp, empty.schema, compression="zstd")
             self._writer.close()
+        os.chmod(self._tmp, FILE_MODE)
         os.replace(self._tmp, self.path)
         return self.path
 

@@ -22,3 +22,6 @@ G_MPS2 = 9.81
 """Gravity used by the point-mass model (MODELS.md §3)."""
 RHO_SEA_LEVEL_KGPM3 = 1.225
 """ISA sea-level density (MODELS.md §3)."""
+KG_PER_SLUG = KG_PER_LB * 9.80665 / M_PER_FT
+"""One slug is the mass that one pound-force accelerates at 1 ft/s^2 (standard gravity 9.80665 m/s^2)."""
+RHO_KGPM3_PER_SLUG_FT3 = KG_PER_SLUG / M_PER_FT**3

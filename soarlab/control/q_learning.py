@@ -173,8 +173,8 @@ class QLearningController:
 
     def log_fields(self) -> dict[str, float]:
         return {
-            "reward": self._reward,
-            "energy_rate_mps": self._energy_rate_mps,
+            "reward_mps": self._reward,
+            "measured_energy_rate_mps": self._energy_rate_mps,
             "td_error": self._td_error,
             "updated": float(self._updated),
             "theta_norm": float(np.linalg.norm(self._theta)),

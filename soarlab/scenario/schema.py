@@ -147,9 +147,17 @@ class AtmosphereConfig(_Model):
 
 
 class AlphaConfig(_Model):
-    mode: Literal["constant", "damped"] = "constant"
+    """How alpha is set. ``constant`` holds the commanded alpha, measured from the inertial velocity as in
+    Beeler (2003) and the paper; ``damped`` subtracts a gammadot damping term; ``air_relative`` holds the
+    angle to the air-relative velocity, as a statically stable airframe does by weathercocking."""
+
+    mode: Literal["constant", "damped", "air_relative"] = "constant"
     alpha_deg: float | None = Field(default=None, description="None: the airframe's best-glide alpha.")
-    damping_gain_s: float = Field(default=0.0, ge=0.0, description="alpha -= gain * gammadot (damped mode).")
+    damping_gain_s: float | None = Field(
+        default=None,
+        ge=0.0,
+        description="alpha -= gain * gammadot (damped mode); None: the policy's default.",
+    )
 
 
 class ControllerConfig(_Model):

@@ -1,0 +1,73 @@
+"""``soarlab run``: fly one scenario and write its run directory."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from soarlab.commands._common import add_scenario_arguments, load_from_args
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="fly one scenario and write a run directory",
+        description=(
+            "Fly one scenario and write a run directory: manifest.json (resolved scenario, version, git "
+            "revision, seed, completion status), trajectory (Parquet or CSV, SI units in the column "
+            "names; read it back with soarlab.runs.read_trajectory), thermals, theta, summary.json and "
+            "figures/ (the paper's Figures 4-6 and theta over time). The scenario is validated first: an "
+            "invalid file writes nothing. Ctrl-C leaves readable logs and a manifest marked incomplete."
+        ),
+    )
+    add_scenario_arguments(parser)
+    parser.add_argument(
+        "--out", default=None, metavar="DIR", help="run directory (default: runs/<id>-<backend>-seed<seed>)"
+    )
+    parser.add_argument("--no-figures", action="store_true", help="skip the figures")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    from soarlab import runs, sim
+
+    scenario = load_from_args(args)
+    sim.build(scenario)  # every parameter checked before any file is written
+    run_dir = runs.prepare_run_dir(args.out, f"{scenario.id}-{scenario.backend}-seed{scenario.seed}")
+    result = sim.run(
+        scenario,
+        run_dir,
+        progress=not args.no_progress and sys.stderr.isatty(),
+        figures=False if args.no_figures else None,
+    )
+    print(format_summary(scenario, result))
+    return 0
+
+
+def format_summary(scenario, result) -> str:
+    s = result.summary
+    lines = [
+        f"soarlab run: {scenario.id} on {scenario.backend}, controller {scenario.controller.type}, "
+        f"seed {scenario.seed}",
+        f"  flight        {s['flight_status']} at t = {s['t_end_s']:.1f} s of {scenario.duration_s:g} s",
+        f"  altitude      {s['z_start_m']:.1f} -> {s['z_end_m']:.1f} m  "
+        f"(change {s['altitude_change_m']:+.1f} m, max {s['z_max_m']:.1f} m)",
+        f"  energy        change {s['energy_change_m']:+.1f} m  (mean sink {s['mean_sink_mps']:.3f} m/s)",
+        f"  circling      {s['time_circling_s']:.1f} s ({100 * s['fraction_circling']:.0f} %), climb while "
+        f"circling {_fmt(s['climb_rate_circling_mps'])} m/s",
+        f"  attitude      mean |mu| {s['mean_abs_mu_deg']:.2f} deg, "
+        f"mean |beta| {s['mean_abs_beta_deg']:.2f} deg",
+        f"  lift          {100 * s['fraction_in_lift']:.0f} % of the time in lift; arena guard flying "
+        f"{100 * s['fraction_guard']:.0f} %",
+    ]
+    if "mean_reward_mps" in s:
+        lines.append(f"  reward        mean {s['mean_reward_mps']:+.4f} m/s")
+    lines.append(f"  speed         {s['steps_per_s']:.0f} control steps/s ({s['wall_time_s']:.1f} s wall)")
+    lines.append(f"  run directory {result.run_dir}")
+    return "\n".join(lines)
+
+
+def _fmt(value: float) -> str:
+    return "n/a" if math.isnan(value) else f"{value:+.2f}"

@@ -1,0 +1,337 @@
+"""The simulation loop: scenario -> thermal field + aircraft backend + controller -> streamed log.
+
+Reads top to bottom: ``build`` turns a validated scenario into objects (every random stream spawned from
+the one scenario seed, one per purpose), ``fly`` runs the 1 kHz observe-and-control loop, and ``run``
+wraps it with a run directory, a progress bar and the summary. Physics substeps divide each control
+period; the controller sees every control step; the log keeps every ``log_every``-th one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from soarlab.aircraft.base import Aircraft, AircraftState, Command, FlightStatus, InitialState
+from soarlab.aircraft.registry import build_aircraft
+from soarlab.control.arena import ArenaGuard
+from soarlab.control.registry import build_controller
+from soarlab.errors import SoarlabError
+from soarlab.scenario.schema import Scenario
+from soarlab.seeding import generator, seed_sequence
+
+STATE_COLUMNS = tuple(f.name for f in dataclasses.fields(AircraftState) if f.name != "status")
+COMMAND_COLUMNS = ("cmd_alpha_rad", "cmd_beta_rad", "cmd_mu_rad")
+THERMAL_COLUMNS = ("t_s", "thermal_id", "x_m", "y_m", "w_star_mps", "zi_m", "c", "r2_m")
+
+
+@dataclass(frozen=True)
+class Flight:
+    """The objects one scenario builds."""
+
+    scenario: Scenario
+    field: Any
+    aircraft: Aircraft
+    controller: ArenaGuard
+    initial: InitialState
+
+    @property
+    def learner(self) -> Any:
+        return self.controller.inner
+
+
+@dataclass(frozen=True)
+class FlightOutcome:
+    status: FlightStatus
+    t_end_s: float
+    steps: int
+    wall_s: float
+    interrupted: str = ""
+
+
+def build_field(scenario: Scenario) -> Any:
+    from soarlab.atmosphere.field import ThermalField
+
+    return ThermalField.from_config(
+        scenario.atmosphere,
+        arena_radius_m=scenario.arena.radius_m,
+        thermal_seed=seed_sequence(scenario.seed, "thermals"),
+        noise_seed=seed_sequence(scenario.seed, "noise"),
+    )
+
+
+def initial_state(scenario: Scenario) -> InitialState:
+    """The scenario's start, with the optional random heading and offset from the initial-state stream."""
+    cfg = scenario.initial
+    rng = generator(scenario.seed, "initial_state")
+    heading_deg = rng.uniform(0.0, 360.0) if cfg.random_heading else cfg.heading_deg
+    x_m, y_m = cfg.x_m, cfg.y_m
+    if cfg.random_offset_m > 0.0:
+        radius = cfg.random_offset_m * math.sqrt(rng.uniform())
+        angle = rng.uniform(0.0, 2.0 * math.pi)
+        x_m, y_m = x_m + radius * math.cos(angle), y_m + radius * math.sin(angle)
+    return InitialState(
+        x_m=x_m,
+        y_m=y_m,
+        z_m=cfg.z_m,
+        V_mps=cfg.V_mps,
+        heading_rad=math.radians(heading_deg),
+        gamma_rad=math.radians(cfg.gamma_deg),
+        alpha_rad=None if cfg.alpha_deg is None else math.radians(cfg.alpha_deg),
+        beta_rad=math.radians(cfg.beta_deg),
+        mu_rad=math.radians(cfg.mu_deg),
+    )
+
+
+def build(scenario: Scenario) -> Flight:
+    """Turn a validated scenario into its field, aircraft and (guarded) controller."""
+    field = build_field(scenario)
+    aircraft = build_aircraft(scenario.backend, field, scenario.aircraft.airframe, scenario.aircraft.options)
+    alpha_cfg = scenario.controller.alpha
+    inner = build_controller(
+        scenario.controller.type,
+        scenario.controller.params,
+        alpha_rad=None if alpha_cfg.alpha_deg is None else math.radians(alpha_cfg.alpha_deg),
+        alpha_mode=alpha_cfg.mode,
+        alpha_damping_gain_s=alpha_cfg.damping_gain_s,
+        airframe=getattr(aircraft, "airframe", None),
+        rng=generator(scenario.seed, "exploration"),
+        control_dt_s=scenario.timing.control_dt_s,
+    )
+    if scenario.controller.warm_start is not None:
+        inner.load_theta(scenario.controller.warm_start)
+    guard = scenario.arena.guard
+    controller = ArenaGuard(
+        inner,
+        arena_radius_m=scenario.arena.radius_m,
+        bank_rad=math.radians(guard.bank_deg),
+        hysteresis_m=guard.hysteresis_m,
+        enabled=guard.enabled,
+        control_dt_s=scenario.timing.control_dt_s,
+    )
+    return Flight(scenario, field, aircraft, controller, initial_state(scenario))
+
+
+class _Recorder:
+    """Decimated logging of the trajectory, the thermals and theta into ``TableWriter``s."""
+
+    def __init__(self, flight: Flight, out_dir: Path | None) -> None:
+        from soarlab.runs import TableWriter
+
+        cfg = flight.scenario.logging
+        dt = flight.scenario.timing.control_dt_s
+        self.every = max(1, round(1.0 / (cfg.rate_hz * dt)))
+        self.thermal_every = max(1, round(1.0 / (cfg.thermal_rate_hz * dt)))
+        self.theta_every = max(1, round(1.0 / (cfg.theta_rate_hz * dt)))
+        self.flight = flight
+        self.controller_keys = tuple(flight.controller.log_fields())
+        backend_fields = getattr(flight.aircraft, "log_fields", None)
+        self.backend_fields: Callable[[], dict[str, float]] | None = backend_fields
+        self.backend_keys = tuple(backend_fields()) if backend_fields else ()
+        theta = getattr(flight.learner, "theta", None)
+        self.theta_size = 0 if theta is None else int(theta.size)
+        self.writers: dict[str, TableWriter] = {}
+        if out_dir is None:
+            return
+        fmt = cfg.format
+        self.writers["trajectory"] = TableWriter(
+            out_dir / "trajectory",
+            STATE_COLUMNS + COMMAND_COLUMNS + self.controller_keys + self.backend_keys,
+            fmt,
+        )
+        self.writers["thermals"] = TableWriter(out_dir / "thermals", THERMAL_COLUMNS, fmt)
+        if self.theta_size:
+            columns = ("t_s", *(f"theta_{i}" for i in range(self.theta_size)))
+            self.writers["theta"] = TableWriter(out_dir / "theta", columns, fmt)
+
+    def record(self, step: int, state: AircraftState, command: Command, *, force: bool = False) -> None:
+        if not self.writers:
+            return
+        if force or step % self.every == 0:
+            row = [getattr(state, name) for name in STATE_COLUMNS]
+            row += [command.alpha_rad, command.beta_rad, command.mu_rad]
+            fields = self.flight.controller.log_fields()
+            row += [float(fields[key]) for key in self.controller_keys]
+            if self.backend_fields is not None:
+                extra = self.backend_fields()
+                row += [float(extra[key]) for key in self.backend_keys]
+            self.writers["trajectory"].append(row)
+        if force or step % self.thermal_every == 0:
+            for thermal in self.flight.field.thermal_records(state.t_s, z_m=state.z_m):
+                self.writers["thermals"].append(thermal)
+        if self.theta_size and (force or step % self.theta_every == 0):
+            self.writers["theta"].append([state.t_s, *self.flight.learner.theta.ravel()])
+
+    def close(self) -> dict[str, str]:
+        return {name: writer.close().name for name, writer in self.writers.items()}
+
+
+def fly(
+    flight: Flight,
+    recorder: _Recorder,
+    *,
+    on_progress: Callable[[float], None] | None = None,
+) -> FlightOutcome:
+    """Fly until the scenario's duration, ground contact or a failure status."""
+    scenario = flight.scenario
+    control_dt = scenario.timing.control_dt_s
+    substeps = scenario.timing.physics_substeps
+    physics_dt = control_dt / substeps
+    n_steps = round(scenario.duration_s / control_dt)
+    progress_every = max(1, round(1.0 / control_dt))
+    aircraft, controller = flight.aircraft, flight.controller
+
+    started = time.perf_counter()
+    state = aircraft.reset(flight.initial)
+    command = controller.reset(state)
+    recorder.record(0, state, command, force=True)
+    step = 0
+    interrupted = ""
+    try:
+        for step in range(1, n_steps + 1):
+            # --- physics -------------------------------------------------------------------------
+            for _ in range(substeps):
+                state = aircraft.step(command, physics_dt)
+                if state.status is not FlightStatus.FLYING:
+                    break
+            if state.status is not FlightStatus.FLYING:
+                break
+            # --- control: observe, learn, act ------------------------------------------------------
+            command = controller.act(state)
+            recorder.record(step, state, command)
+            if on_progress is not None and step % progress_every == 0:
+                on_progress(state.t_s)
+    except KeyboardInterrupt:
+        interrupted = "interrupted by the user (Ctrl-C)"
+    except SoarlabError as error:
+        interrupted = f"error: {error}"
+    finally:
+        if step and step % recorder.every:
+            recorder.record(step, state, command, force=True)
+    return FlightOutcome(state.status, state.t_s, step, time.perf_counter() - started, interrupted)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    run_dir: Path | None
+    outcome: FlightOutcome
+    summary: dict[str, Any]
+
+
+def run(
+    scenario: Scenario,
+    out_dir: Path | None,
+    *,
+    progress: bool = True,
+    figures: bool | None = None,
+) -> RunResult:
+    """Fly one scenario and write its run directory (manifest, logs, summary, figures).
+
+    An interruption (Ctrl-C) or a soarlab error mid-flight still leaves readable logs and a manifest
+    marked ``incomplete`` with the reason; the exception is then re-raised for the caller.
+    """
+    from soarlab import runs
+    from soarlab.metrics import summarise
+    from soarlab.scenario.load import scenario_to_dict
+
+    flight = build(scenario)
+    resolved = scenario_to_dict(scenario)
+    if out_dir is not None:
+        runs.atomic_write_json(
+            out_dir / runs.MANIFEST, runs.manifest(resolved, status="incomplete", reason="running")
+        )
+    recorder = _Recorder(flight, out_dir)
+    bar = _progress_bar(scenario, enabled=progress)
+    last = [0.0]
+
+    def advance(t_s: float) -> None:
+        bar.update(t_s - last[0])
+        last[0] = t_s
+
+    try:
+        outcome = fly(flight, recorder, on_progress=advance if bar is not None else None)
+    finally:
+        tables = recorder.close()
+        if bar is not None:
+            bar.close()
+    learner = flight.learner
+    if out_dir is not None and getattr(learner, "theta", None) is not None:
+        learner.save_theta(out_dir / "theta_final.json")
+    summary: dict[str, Any] = {}
+    if out_dir is not None:
+        traj = runs.read_trajectory(out_dir)
+        summary = {
+            "flight_status": outcome.status.value,
+            "t_end_s": outcome.t_end_s,
+            "control_steps": outcome.steps,
+            "wall_time_s": outcome.wall_s,
+            "steps_per_s": outcome.steps / outcome.wall_s if outcome.wall_s > 0 else math.nan,
+            **summarise(traj),
+        }
+        runs.atomic_write_json(out_dir / runs.SUMMARY, summary)
+        status = "incomplete" if outcome.interrupted else "complete"
+        runs.atomic_write_json(
+            out_dir / runs.MANIFEST,
+            runs.manifest(
+                resolved,
+                status=status,
+                reason=outcome.interrupted,
+                flight_status=outcome.status.value,
+                tables=tables,
+            ),
+        )
+        if (scenario.logging.figures if figures is None else figures) and not outcome.interrupted:
+            write_figures(out_dir, flight)
+    if outcome.interrupted.startswith("interrupted"):
+        raise KeyboardInterrupt
+    if outcome.interrupted:
+        raise SoarlabError(outcome.interrupted)
+    return RunResult(out_dir, outcome, summary)
+
+
+def write_figures(run_dir: Path, flight: Flight) -> list[Path]:
+    """The paper-style figures of one run (its Figures 4, 5 and 6, and theta over time)."""
+    from soarlab import runs
+    from soarlab.report import figures
+
+    traj = runs.read_trajectory(run_dir)
+    thermals = runs.read_table(run_dir, "thermals")
+    out = run_dir / "figures"
+    out.mkdir(exist_ok=True)
+    scales = getattr(flight.learner, "observation_scales", None)
+    zdot_scale = getattr(scales, "zdot_mps", 5.0) if scales is not None else 5.0
+    mu_scale = getattr(scales, "mu_rad", math.radians(25.0)) if scales is not None else math.radians(25.0)
+    paths = [
+        figures.flight_timeseries(
+            traj,
+            out / "timeseries.png",
+            zdot_scale_mps=zdot_scale,
+            mu_scale_rad=mu_scale,
+            title=flight.scenario.id,
+        ),
+        figures.trajectory_3d(traj, thermals, out / "trajectory_3d.png"),
+        figures.ground_track(
+            traj, thermals, out / "ground_track.png", arena_radius_m=flight.scenario.arena.radius_m
+        ),
+    ]
+    if (run_dir / "theta.parquet").exists() or (run_dir / "theta.csv").exists():
+        paths.append(figures.theta_history(runs.read_table(run_dir, "theta"), out / "theta.png"))
+    return paths
+
+
+def _progress_bar(scenario: Scenario, *, enabled: bool) -> Any:
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(
+        total=scenario.duration_s,
+        unit="sim-s",
+        desc=f"{scenario.id} ({scenario.backend})",
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} sim-s [{elapsed}<{remaining}]",
+        leave=False,
+    )
