@@ -102,7 +102,7 @@ def test_two_td_updates_equal_the_formula(state_factory):
     theta1 = theta0 + lr * delta0 * F0[a0]
     np.testing.assert_allclose(c.theta, theta1, rtol=1e-12, atol=1e-14)
     fields = c.log_fields()
-    assert fields["reward"] == pytest.approx(r0, rel=1e-9)
+    assert fields["reward_mps"] == pytest.approx(r0, rel=1e-9)
     assert fields["td_error"] == pytest.approx(delta0, rel=1e-9)
     assert fields["updated"] == 1.0 and fields["exploratory"] == 0.0
     q1, F1 = q_all(theta1, -0.45, 0.01, mu1_cmd + D(0.2), beta1_cmd, mu1_cmd, beta1_cmd)
@@ -261,10 +261,10 @@ def test_pause_drops_the_pending_update(state_factory):
     assert math.isnan(c.log_fields()["td_error"])
     c.act(state_factory(5.0, z_m=250.0))  # the guard flew meanwhile: 50 m lost, not the learner's doing
     np.testing.assert_array_equal(c.theta, theta_before)
-    assert c.log_fields()["updated"] == 0.0 and math.isnan(c.log_fields()["reward"])
+    assert c.log_fields()["updated"] == 0.0 and math.isnan(c.log_fields()["reward_mps"])
     c.act(state_factory(5.1, z_m=250.2))
     assert c.log_fields()["updated"] == 1.0
-    assert c.log_fields()["reward"] == pytest.approx(0.2 / 0.1, rel=1e-9)
+    assert c.log_fields()["reward_mps"] == pytest.approx(0.2 / 0.1, rel=1e-9)
 
 
 def test_after_pause_the_commanded_pair_restarts_from_the_state(state_factory):

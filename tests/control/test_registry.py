@@ -101,7 +101,7 @@ def fly_closed_loop(seed: int, steps: int = 3000) -> tuple[np.ndarray, np.ndarra
     for _ in range(steps):
         state = glider.step(command, 0.001)
         command = guard.act(state)
-        rewards.append(guard.log_fields()["reward"])
+        rewards.append(guard.log_fields()["reward_mps"])
     return np.array(rewards), learner.theta
 
 
@@ -135,5 +135,5 @@ def test_finite_difference_reward_matches_the_model_energy_rate():
         state = glider.step(held, 0.001)
         learner.act(state)
         midpoint_rate = 0.5 * (previous.energy_rate_mps + state.energy_rate_mps)
-        assert learner.log_fields()["reward"] == pytest.approx(midpoint_rate, abs=1e-7)
-        assert learner.log_fields()["energy_rate_mps"] == learner.log_fields()["reward"]
+        assert learner.log_fields()["reward_mps"] == pytest.approx(midpoint_rate, abs=1e-7)
+        assert learner.log_fields()["measured_energy_rate_mps"] == learner.log_fields()["reward_mps"]
