@@ -99,7 +99,9 @@ def build(scenario: Scenario) -> Flight:
         alpha_mode=alpha_cfg.mode,
         alpha_damping_gain_s=alpha_cfg.damping_gain_s,
         airframe=getattr(aircraft, "airframe", None),
-        rng=generator(scenario.seed, "exploration"),
+        rng=generator(
+            scenario.seed if scenario.controller.seed is None else scenario.controller.seed, "exploration"
+        ),
         control_dt_s=scenario.timing.control_dt_s,
     )
     if scenario.controller.warm_start is not None:
@@ -135,6 +137,7 @@ class _Recorder:
         theta = getattr(flight.learner, "theta", None)
         self.theta_size = 0 if theta is None else int(theta.size)
         self.writers: dict[str, TableWriter] = {}
+        self.last_step = -1
         if out_dir is None:
             return
         fmt = cfg.format
@@ -152,6 +155,7 @@ class _Recorder:
         if not self.writers:
             return
         if force or step % self.every == 0:
+            self.last_step = step
             row = [getattr(state, name) for name in STATE_COLUMNS]
             row += [command.alpha_rad, command.beta_rad, command.mu_rad]
             fields = self.flight.controller.log_fields()
@@ -210,7 +214,7 @@ def fly(
     except SoarlabError as error:
         interrupted = f"error: {error}"
     finally:
-        if step and step % recorder.every:
+        if recorder.last_step != step:  # the final state: end of flight, failure or interruption
             recorder.record(step, state, command, force=True)
     return FlightOutcome(state.status, state.t_s, step, time.perf_counter() - started, interrupted)
 

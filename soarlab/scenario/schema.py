@@ -165,6 +165,9 @@ class ControllerConfig(_Model):
     params: dict[str, Any] = Field(default_factory=dict, description="Checked by the controller.")
     alpha: AlphaConfig = AlphaConfig()
     warm_start: str | None = Field(default=None, description="Path of a saved theta to start from.")
+    seed: int | None = Field(
+        default=None, ge=0, description="Exploration seed; None: spawned from the scenario seed."
+    )
 
 
 class LoggingConfig(_Model):
