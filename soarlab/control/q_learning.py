@@ -349,7 +349,9 @@ def save_theta(path: str | Path, theta: np.ndarray, *, reading: str, scales: Obs
         "scales": asdict(scales),
         "theta": np.asarray(theta, dtype=float).tolist(),
     }
-    Path(path).write_text(json.dumps(document, indent=1) + "\n")
+    from soarlab.runs import atomic_write_bytes
+
+    atomic_write_bytes(Path(path), (json.dumps(document, indent=1) + "\n").encode("utf-8"))
 
 
 def load_theta(path: str | Path, *, reading: str, scales: ObservationScales) -> np.ndarray:
