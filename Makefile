@@ -16,10 +16,11 @@ $(BIN)/soarlab: pyproject.toml
 setup: $(BIN)/soarlab
 
 run: setup
-	$(BIN)/soarlab polar
+	$(BIN)/soarlab run $(SCENARIO)
 
 test: setup
 	$(BIN)/ruff check soarlab tests benchmarks
+	$(BIN)/ruff format --check --quiet soarlab tests benchmarks
 	$(BIN)/pytest -q
 
 clean:
