@@ -232,17 +232,20 @@ def run(
     *,
     progress: bool = True,
     figures: bool | None = None,
+    flight: Flight | None = None,
 ) -> RunResult:
     """Fly one scenario and write its run directory (manifest, logs, summary, figures).
 
     An interruption (Ctrl-C) or a soarlab error mid-flight still leaves readable logs and a manifest
-    marked ``incomplete`` with the reason; the exception is then re-raised for the caller.
+    marked ``incomplete`` with the reason; the exception is then re-raised for the caller. ``flight``
+    is what ``build(scenario)`` returned, when the caller built it already (to check it before
+    creating the run directory).
     """
     from soarlab import runs
     from soarlab.metrics import summarise
     from soarlab.scenario.load import scenario_to_dict
 
-    flight = build(scenario)
+    flight = build(scenario) if flight is None else flight
     resolved = scenario_to_dict(scenario)
     if out_dir is not None:
         runs.atomic_write_json(

@@ -34,13 +34,14 @@ def handle(args: argparse.Namespace) -> int:
     from soarlab import runs, sim
 
     scenario = load_from_args(args)
-    sim.build(scenario)  # every parameter checked before any file is written
+    flight = sim.build(scenario)  # every parameter checked before any file is written
     run_dir = runs.prepare_run_dir(args.out, f"{scenario.id}-{scenario.backend}-seed{scenario.seed}")
     result = sim.run(
         scenario,
         run_dir,
         progress=not args.no_progress and sys.stderr.isatty(),
         figures=False if args.no_figures else None,
+        flight=flight,
     )
     print(format_summary(scenario, result))
     return 0
