@@ -7,9 +7,9 @@ right (raises mu), a positive rudder yaws the nose left (raises beta, the air ar
 Each loop is a PID with the derivative on the measurement (no kick on command steps), limits on its
 output and on its integrator, and conditional integration as anti-windup: the integrator is frozen
 while the output is saturated and the error would push it further into saturation (Astrom & Hagglund,
-*Advanced PID Control*, 2006, §3.5). Gains are scheduled on dynamic pressure: every term is multiplied
-by ``(V_ref / V)^2``, clipped, so that the surface moment per unit error stays the same across the
-polar.
+*Advanced PID Control*, 2006, on integrator windup). Gains are scheduled on dynamic pressure: every
+term is multiplied by ``(V_ref / V)^2``, clipped, so that the surface moment per unit error stays the
+same across the polar.
 """
 
 from __future__ import annotations
@@ -23,18 +23,23 @@ from soarlab.errors import ParameterError, check_finite, check_non_negative, che
 @dataclass(frozen=True, slots=True)
 class LoopGains:
     """``u = kp e + ki integral(e) - kd d(measurement)/dt``, with ``|u| <= output_limit`` and the
-    integral term ``|ki integral(e)| <= integrator_limit`` (both in output units)."""
+    integral term ``|ki integral(e)| <= integrator_limit`` (both in output units). The integral only
+    runs while ``|e| <= integrate_within`` (integral separation: a large step is the proportional
+    term's job, and integrating it would only overshoot)."""
 
     kp: float
     ki: float = 0.0
     kd: float = 0.0
     output_limit: float = 1.0
     integrator_limit: float = 1.0
+    integrate_within: float = math.inf
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd", "integrator_limit"):
             check_non_negative(f"gains.{name}", getattr(self, name))
         check_positive("gains.output_limit", self.output_limit)
+        if not self.integrate_within > 0.0:  # inf allowed: always integrate
+            raise ParameterError(f"gains.integrate_within: must be > 0, got {self.integrate_within!r}")
 
 
 class PIDLoop:
@@ -70,7 +75,7 @@ class PIDLoop:
         unsaturated = proportional + candidate
         limit = g.output_limit
         winding_up = (unsaturated > limit and error > 0.0) or (unsaturated < -limit and error < 0.0)
-        if not winding_up:
+        if not winding_up and -g.integrate_within <= error <= g.integrate_within:
             self.integral = candidate
         output = proportional + self.integral
         return limit if output > limit else -limit if output < -limit else output
@@ -177,9 +182,14 @@ class InnerLoops:
     ) -> tuple[float, float, float]:
         """``(elevator, aileron, rudder)``, normalized surface commands in [-1, 1], for one step of
         ``dt_s``; rates are time derivatives of the measurements. (A tuple: this runs every JSBSim step.)"""
-        scale = self.gain_scale(airspeed_mps)
-        alpha_t = self.alpha_target(alpha_cmd, airspeed_mps, airspeed_rate_mps2, dt_s)
         p = self.params
+        # gain_scale and alpha_target, inlined: this runs at every JSBSim step.
+        low, high = p.schedule_limits
+        scale = self._v_ref_sq / (airspeed_mps * airspeed_mps) if airspeed_mps > 0.0 else high
+        scale = low if scale < low else high if scale > high else scale
+        target = self.airspeed_target_mps
+        error = 0.0 if target is None else target - airspeed_mps
+        alpha_t = alpha_cmd - self.airspeed_loop.update(error, airspeed_rate_mps2, dt_s)
         trim = p.elevator_trim_offset + p.elevator_trim_per_rad * alpha_t
         pitch = self.alpha_loop.update(alpha_t - alpha, alpha_rate, dt_s, scale, -trim)
         aileron = self.mu_loop.update(math.remainder(mu_cmd - mu, 2.0 * math.pi), mu_rate, dt_s, scale)

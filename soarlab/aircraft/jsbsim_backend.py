@@ -7,18 +7,20 @@ inner-loop gains and flight limits) and, for models of this repository, ``<name>
 
 Frames. Local x is north and y east, from JSBSim's signed ``position/from-start-neu-*`` offsets plus
 the initial (x, y); z is the height above the ground (JSBSim's terrain at sea level, so z = 0 is
-ground contact and the atmosphere is ISA at z). The start point sits at ``latitude_deg`` (default 45,
-where JSBSim's gravity less the centrifugal term is within 0.05 % of the point mass's 9.81 m/s^2).
+ground contact and ISA's height is z). The start point sits at ``latitude_deg`` (default 45, where
+JSBSim's gravity less the centrifugal term is within 0.05 % of the point mass's 9.81 m/s^2). The
+density is the point mass's: constant (1.225 kg/m^3 unless ``rho_kgpm3``) or ISA (``isa=True``).
 
 Angles. ``AircraftState.alpha_rad``, ``beta_rad``, ``mu_rad`` are, as in the point mass and
 ``base.py``, the airframe's orientation relative to the *inertial* velocity (computed from JSBSim's
 Euler angles and ground velocity). The inner loops instead track the command with the *air-relative*
 angles JSBSim's aerodynamics sees (``aero/alpha-rad``, ``aero/beta-rad`` and the bank about the
-air-relative velocity): that is what a real autopilot measures and what a real airframe's static
-stability holds, and it makes a uniform wind change nothing in the air-relative motion. In still air
-the two sets are identical, so the steady polar is the point mass's; in wind the command means
-"air-relative" here and "inertial" in the point mass. ``log_fields()`` gives the air-relative angles
-and the tracking errors (command minus air-relative angle).
+air-relative velocity): that is what a real autopilot measures. So that one Command means the same
+on both backends, it is shifted by the measured difference between the two sets of angles (zero in
+still air, so the steady polar is the point mass's); ``command_frame="air"`` skips the shift and
+the loops then hold air-relative angles, as a statically stable airframe does. The state's
+``alpha_air_rad``/``beta_air_rad`` and ``log_fields()`` give the air-relative angles and the
+tracking errors (shifted command minus air-relative angle).
 
 Wind. Before every JSBSim step the field's wind at the aircraft's position and time is written to
 ``atmosphere/wind-{north,east,down}-fps`` (an updraft is a negative wind-down).
@@ -32,6 +34,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import re
 import xml.etree.ElementTree as ElementTree
 from collections import deque
 from collections.abc import Iterable, Mapping
@@ -58,6 +61,7 @@ from soarlab.units import (
     M_PER_FT,
     RAD_PER_DEG,
     RHO_KGPM3_PER_SLUG_FT3,
+    RHO_SEA_LEVEL_KGPM3,
 )
 
 REPO_AIRCRAFT_DIR = Path(__file__).resolve().parents[2] / "aircraft"
@@ -66,6 +70,22 @@ PARAMETER_FILE = "soarlab.yaml"
 MU_LIMIT_RAD = 80.0 * RAD_PER_DEG
 GAMMA_LIMIT_RAD = 89.0 * RAD_PER_DEG
 MIN_AIRSPEED_MPS = 1.0
+CONTACT_CHECK_M = 30.0
+"""Below this height (larger than any airframe) JSBSim's ground reactions run and the contact points'
+weight-on-wheels flags are read; above it they cannot touch and the model is switched off (it costs
+about a quarter of a JSBSim step)."""
+GROUND_REACTIONS = "simulation/models/FGGroundReactions/enabled"
+UNUSED_MODELS = {
+    "FGInput": None,
+    "FGOutput": None,
+    "FGPropulsion": "propulsion/engine",
+    "FGExternalReactions": "external_reactions/",
+    "FGBuoyantForces": "buoyant_forces/",
+}
+"""JSBSim models switched off: always (soarlab does no JSBSim I/O), or when no property of the model
+starts with the given prefix (no engine, no external force, no gas cell)."""
+CONTACT_WOW = re.compile(r"^(gear|contact)/unit(\[\d+\])?/WOW$")
+"""Weight-on-wheels of each contact point: gear/ for BOGEY contacts, contact/ for STRUCTURE ones."""
 
 # Every JSBSim property this module touches, checked against the model's catalog at start-up:
 # writing a misspelled name would silently create a new, unused property.
@@ -73,7 +93,6 @@ LOOP_READS = (
     "position/from-start-neu-n-ft",
     "position/from-start-neu-e-ft",
     "position/h-agl-ft",
-    "gear/wow",
     "aero/alpha-rad",
     "aero/beta-rad",
     "attitude/phi-rad",
@@ -82,6 +101,7 @@ LOOP_READS = (
     "aero/betadot-rad_sec",
     "velocities/phidot-rad_sec",
     "velocities/vt-fps",
+    "atmosphere/rho-slugs_ft3",
 )
 """Read after every JSBSim step, in this order: what the inner loops and the flight-end checks need."""
 STATE_READS = (
@@ -99,8 +119,7 @@ STATE_READS = (
     "velocities/r-rad_sec",
 )
 """Read once per ``step``, in this order, for the AircraftState."""
-DENSITY = "atmosphere/rho-slugs_ft3"
-READ = (*LOOP_READS, *STATE_READS, DENSITY)
+READ = (*LOOP_READS, *STATE_READS)
 WRITE = {
     "wind_north": "atmosphere/wind-north-fps",
     "wind_east": "atmosphere/wind-east-fps",
@@ -108,6 +127,8 @@ WRITE = {
     "elevator": "fcs/elevator-cmd-norm",
     "aileron": "fcs/aileron-cmd-norm",
     "rudder": "fcs/rudder-cmd-norm",
+    "sea_level_pressure": "atmosphere/P-sl-psf",
+    "ground_reactions": GROUND_REACTIONS,
     "ic_terrain": "ic/terrain-elevation-ft",
     "ic_lat": "ic/lat-geod-deg",
     "ic_lon": "ic/long-gc-deg",
@@ -131,8 +152,9 @@ WRITE = {
 def wind_axis_bank_rad(phi: float, theta: float, alpha: float, beta: float) -> float:
     """Bank of the wind axes about the velocity that defines (alpha, beta), from body Euler angles.
 
-    The down components of the wind axes' y and z are ``sin(mu) cos(gamma)`` and ``cos(mu) cos(gamma)``
-    (Stevens & Lewis 2003, §2.4), with the body-to-wind rotation of MODELS.md §3's convention.
+    The down components of the wind axes' y and z are ``sin(mu) cos(gamma)`` and ``cos(mu) cos(gamma)``;
+    they follow from the body axes' down components ``(-sin theta, sin phi cos theta, cos phi cos theta)``
+    through the body-to-wind rotation of MODELS.md §3's convention.
     """
     sa, ca = math.sin(alpha), math.cos(alpha)
     sb, cb = math.sin(beta), math.cos(beta)
@@ -185,9 +207,13 @@ class JSBSimAirframe:
     dt_s: float
     alpha_min_rad: float
     alpha_max_rad: float
-    best_glide_alpha_rad: float
+    best_glide_rad: float
     loops: InnerLoopParams
     twin_of: str | None = None
+
+    def best_glide_alpha_rad(self) -> float:
+        """The best-glide angle of attack (a method, as ``BeelerAirframe``'s)."""
+        return self.best_glide_rad
 
     @property
     def model_file(self) -> Path:
@@ -216,18 +242,19 @@ _LOOP_KEYS = {
     "mu",
     "airspeed",
 }
-_GAIN_KEYS = {"kp", "ki", "kd", "output_limit", "integrator_limit"}
+_GAIN_KEYS = {"kp", "ki", "kd", "output_limit", "integrator_limit", "integrate_within"}
 
 
 def _check_keys(where: str, mapping: Any, allowed: set[str], required: Iterable[str] = ()) -> dict:
     if not isinstance(mapping, dict):
         raise BackendError(f"{where}: expected a mapping, got {mapping!r}")
+    sep = ": " if where.endswith(PARAMETER_FILE) else "."
     unknown = sorted(set(mapping) - allowed)
     if unknown:
-        raise BackendError(f"{where}.{unknown[0]}: unknown key; expected some of {sorted(allowed)}")
+        raise BackendError(f"{where}{sep}{unknown[0]}: unknown key; expected some of {sorted(allowed)}")
     missing = [key for key in required if key not in mapping]
     if missing:
-        raise BackendError(f"{where}.{missing[0]}: required key missing")
+        raise BackendError(f"{where}{sep}{missing[0]}: required key missing")
     return mapping
 
 
@@ -305,7 +332,7 @@ def load_airframe(name: str, aircraft_dir: Path | str | None = None) -> JSBSimAi
         dt_s=dt_s,
         alpha_min_rad=alpha_min,
         alpha_max_rad=alpha_max,
-        best_glide_alpha_rad=best_glide,
+        best_glide_rad=best_glide,
         loops=params,
         twin_of=twin_of,
     )
@@ -329,36 +356,35 @@ def _jsbsim_root() -> Path:
     return Path(_import_jsbsim().get_default_root_dir())
 
 
-class _Logger:
-    """Factory for a JSBSim logger that keeps the last warnings and errors (shown only when a load
-    fails) and prints nothing: JSBSim's console chatter would otherwise flood every run."""
+_recorder_class: Any = None
+_active_recorder: Any = None
+"""JSBSim's logger is global (per thread) and held by JSBSim only as a pointer: this keeps it alive."""
 
-    _cls: Any = None
 
-    @classmethod
-    def install(cls, jsbsim: Any) -> deque[str]:
-        if cls._cls is None:
+def _install_logger(jsbsim: Any) -> deque[str]:
+    """Install a fresh JSBSim logger that prints nothing and keeps the last warnings and errors, to be
+    shown only if a load fails (JSBSim's console chatter would otherwise flood every run)."""
+    global _recorder_class, _active_recorder
+    if _recorder_class is None:
+        warn, stdout = int(jsbsim.LogLevel.WARN), int(jsbsim.LogLevel.STDOUT)
 
-            class Recorder(jsbsim.FGLogger):
-                def __init__(self) -> None:
-                    super().__init__()
-                    self.lines: deque[str] = deque(maxlen=40)
-                    self.level = 0
+        class Recorder(jsbsim.FGLogger):
+            def __init__(self) -> None:
+                super().__init__()
+                self.lines: deque[str] = deque(maxlen=40)
+                self.level = 0
 
-                def set_level(self, level: Any) -> None:
-                    self.level = int(level)
+            def set_level(self, level: Any) -> None:
+                self.level = int(level)
 
-                def message(self, text: str) -> None:
-                    if self.level >= int(jsbsim.LogLevel.WARN) and self.level != int(jsbsim.LogLevel.STDOUT):
-                        text = text.strip()
-                        if text:
-                            self.lines.append(text)
+            def message(self, text: str) -> None:
+                if warn <= self.level != stdout and text.strip():
+                    self.lines.append(text.strip())
 
-            cls._cls = Recorder
-        recorder = cls._cls()
-        jsbsim.set_logger(recorder)
-        cls._keep = recorder
-        return recorder.lines
+        _recorder_class = Recorder
+    _active_recorder = _recorder_class()
+    jsbsim.set_logger(_active_recorder)
+    return _active_recorder.lines
 
 
 def catalog_access(catalog: Iterable[str]) -> dict[str, str]:
@@ -396,12 +422,13 @@ def _check_model_file(path: Path) -> None:
         raise BackendError(f"jsbsim model file {path}: not well-formed XML ({error})") from None
 
 
-def _new_fdm(airframe: JSBSimAirframe, dt_s: float) -> tuple[Any, Any]:
-    """A loaded FGFDMExec and its property manager; JSBSim's own messages only if loading fails."""
+def _new_fdm(airframe: JSBSimAirframe, dt_s: float, *, lean: bool = True) -> tuple[Any, Any]:
+    """A loaded FGFDMExec and its property manager; JSBSim's own messages only if loading fails.
+    ``lean`` switches off the JSBSim models soarlab does not need (``UNUSED_MODELS``)."""
     jsbsim = _import_jsbsim()
     path = airframe.model_file
     _check_model_file(path)
-    messages = _Logger.install(jsbsim)
+    messages = _install_logger(jsbsim)
     fdm = jsbsim.FGFDMExec(str(_jsbsim_root()))
     fdm.set_debug_level(0)
     fdm.set_dt(dt_s)
@@ -417,8 +444,23 @@ def _new_fdm(airframe: JSBSimAirframe, dt_s: float) -> tuple[Any, Any]:
         ) from None
     if not loaded:
         raise BackendError(f"jsbsim could not load {path}; JSBSim said: {' | '.join(messages) or 'nothing'}")
-    check_properties(fdm.get_property_catalog(), READ, WRITE.values(), str(path))
+    catalog = fdm.get_property_catalog()
+    check_properties(catalog, READ, WRITE.values(), str(path))
+    for model, prefix in UNUSED_MODELS.items() if lean else ():
+        if prefix is None or not any(entry.startswith(prefix) for entry in catalog):
+            fdm[f"simulation/models/{model}/enabled"] = 0.0
     return fdm, fdm.get_property_manager()
+
+
+def bare_fdm(airframe: str, dt_s: float, z_m: float = 2000.0, V_mps: float = 16.0) -> Any:
+    """A plain FGFDMExec of the airframe's model, every JSBSim model on, flying wings level at
+    ``z_m``, ``V_mps`` from run_ic: the reference for benchmarks of the backend's overhead."""
+    fdm, _ = _new_fdm(load_airframe(airframe), dt_s, lean=False)
+    fdm[WRITE["ic_agl"]] = z_m * FT_PER_M
+    fdm[WRITE["ic_vn"]] = V_mps * FT_PER_M
+    if not fdm.run_ic():
+        raise BackendError(f"jsbsim: run_ic failed for {airframe}")
+    return fdm
 
 
 # --------------------------------------------------------------------------------------------------
@@ -431,7 +473,14 @@ class JSBSimGlider:
     ``dt_s`` is JSBSim's fixed integration step (default: the airframe's); ``step(command, dt)``
     needs ``dt`` to be a whole multiple of it and runs the loops and the wind injection at every
     JSBSim step. ``airspeed_hold_mps`` makes the elevator hold that airspeed instead of the
-    commanded alpha (which is then only its feed-forward).
+    commanded alpha (which is then only its feed-forward). ``command_frame="inertial"`` (default) reads a
+    Command as the point mass does, as angles to the inertial velocity; ``"air"`` hands it to the loops
+    as air-relative angles unchanged.
+
+    Density, as in the point mass (MODELS.md §3): ``rho_kgpm3`` (default 1.225 kg/m^3) at every height,
+    or JSBSim's standard atmosphere with ``isa=True``. JSBSim has no density override, so the constant
+    density is held by rescaling its sea-level pressure whenever the density at the aircraft drifts by
+    more than 1e-6 (temperature, hence the speed of sound, stays ISA's).
     """
 
     def __init__(
@@ -443,6 +492,9 @@ class JSBSimGlider:
         latitude_deg: float = 45.0,
         longitude_deg: float = 0.0,
         airspeed_hold_mps: float | None = None,
+        rho_kgpm3: float | None = None,
+        isa: bool = False,
+        command_frame: str = "inertial",
     ) -> None:
         if not isinstance(airframe, JSBSimAirframe):
             raise ParameterError(f"airframe: expected a JSBSimAirframe, got {type(airframe).__name__}")
@@ -453,13 +505,35 @@ class JSBSimGlider:
         self.dt_s = airframe.dt_s if dt_s is None else check_range("dt_s", dt_s, 1e-4, 1.0 / 30.0)
         self.latitude_deg = check_range("latitude_deg", latitude_deg, -89.0, 89.0)
         self.longitude_deg = check_range("longitude_deg", longitude_deg, -180.0, 180.0)
+        if not isinstance(isa, bool):
+            raise ParameterError(f"isa: expected true or false, got {isa!r}")
+        if isa and rho_kgpm3 is not None:
+            raise ParameterError(
+                f"rho_kgpm3: a fixed density ({rho_kgpm3!r}) cannot be combined with isa=True"
+            )
+        if command_frame not in COMMAND_FRAMES:
+            raise ParameterError(f"command_frame: expected one of {COMMAND_FRAMES}, got {command_frame!r}")
+        self.command_frame = command_frame
+        self.isa = isa
+        self.rho_kgpm3 = RHO_SEA_LEVEL_KGPM3 if rho_kgpm3 is None else check_positive("rho_kgpm3", rho_kgpm3)
+        self._rho_target = None if isa else self.rho_kgpm3 / RHO_KGPM3_PER_SLUG_FT3
         self.loops = InnerLoops(airframe.loops)
         self.loops.hold_airspeed(airspeed_hold_mps)
         self.fdm, manager = _new_fdm(airframe, self.dt_s)
         self._loop_getters = tuple(manager.get_node(name).get_double_value for name in LOOP_READS)
         self._getters = self._loop_getters + tuple(manager.get_node(n).get_double_value for n in STATE_READS)
-        self._density = manager.get_node(DENSITY).get_double_value
         self._w = {key: manager.get_node(name) for key, name in WRITE.items()}
+        self._density = self._loop_getters[LOOP_READS.index("atmosphere/rho-slugs_ft3")]
+        self._set_sea_level_pressure = self._w["sea_level_pressure"].set_double_value
+        self._sea_level_pressure = self._w["sea_level_pressure"].get_double_value()
+        self._pressure_scale = 1.0
+        self._set_ground_reactions = self._w["ground_reactions"].set_double_value
+        self._ground_reactions_on = True
+        self._contacts = tuple(
+            manager.get_node(name).get_double_value
+            for name in catalog_access(self.fdm.get_property_catalog())
+            if CONTACT_WOW.match(name)
+        )
         self._set_wind = tuple(
             self._w[key].set_double_value for key in ("wind_north", "wind_east", "wind_down")
         )
@@ -481,25 +555,44 @@ class JSBSimGlider:
         """Start a flight at ``initial`` (angles relative to the inertial velocity, as in base.py)."""
         if not isinstance(initial, InitialState):
             raise ParameterError(f"initial: expected an InitialState, got {initial!r}")
-        alpha = self.airframe.best_glide_alpha_rad if initial.alpha_rad is None else initial.alpha_rad
+        alpha = self.airframe.best_glide_alpha_rad() if initial.alpha_rad is None else initial.alpha_rad
         chi, gamma = initial.heading_rad, initial.gamma_rad
         phi, theta, psi = euler_from_flight_angles_rad(chi, gamma, initial.mu_rad, alpha, initial.beta_rad)
         V_ft = initial.V_mps * FT_PER_M
         w = self._w
-        # Position first, then attitude, then the velocity: JSBSim keeps the body velocity fixed when
-        # an Euler angle is set after it.
-        w["ic_terrain"].set_double_value(0.0)
-        w["ic_lat"].set_double_value(self.latitude_deg)
-        w["ic_lon"].set_double_value(self.longitude_deg)
-        w["ic_agl"].set_double_value(initial.z_m * FT_PER_M)
-        w["ic_phi"].set_double_value(phi)
-        w["ic_theta"].set_double_value(theta)
-        w["ic_psi"].set_double_value(psi)
-        w["ic_vn"].set_double_value(V_ft * math.cos(gamma) * math.cos(chi))
-        w["ic_ve"].set_double_value(V_ft * math.cos(gamma) * math.sin(chi))
-        w["ic_vd"].set_double_value(-V_ft * math.sin(gamma))
+        # Position first, then attitude, then the velocity (JSBSim keeps the body velocity fixed when an
+        # Euler angle is set after it). JSBSim updates its IC position and attitude one coordinate at a
+        # time from the previous values, so each first goes to a fixed start: the result then depends on
+        # ``initial`` alone, to the bit.
+        for key, value in (
+            ("ic_terrain", 0.0),
+            ("ic_lat", 0.0),
+            ("ic_lon", 0.0),
+            ("ic_agl", initial.z_m * FT_PER_M),
+            ("ic_lat", self.latitude_deg),
+            ("ic_lon", self.longitude_deg),
+            ("ic_agl", initial.z_m * FT_PER_M),
+            ("ic_phi", 0.0),
+            ("ic_theta", 0.0),
+            ("ic_psi", 0.0),
+            ("ic_phi", phi),
+            ("ic_theta", theta),
+            ("ic_psi", psi),
+            ("ic_vn", V_ft * math.cos(gamma) * math.cos(chi)),
+            ("ic_ve", V_ft * math.cos(gamma) * math.sin(chi)),
+            ("ic_vd", -V_ft * math.sin(gamma)),
+        ):
+            w[key].set_double_value(value)
         for key in ("ic_p", "ic_q", "ic_r"):
             w[key].set_double_value(0.0)
+        # On for run_ic, so that no contact force of an earlier flight's landing survives into this one,
+        # and the atmosphere as built, so that a flight does not depend on the one before.
+        self._switch_ground_reactions(0.0)
+        self._pressure_scale = 1.0
+        self._set_sea_level_pressure(self._sea_level_pressure)
+        # Every model back to its initial state (integrator histories included), then run_ic: a flight
+        # never depends on the one before.
+        self.fdm.reset_to_initial_conditions(2)
         if not self.fdm.run_ic():
             raise BackendError(f"jsbsim: run_ic failed for {self.airframe.model_file} at {initial!r}")
         self._origin = (initial.x_m, initial.y_m)
@@ -513,11 +606,19 @@ class JSBSimGlider:
         w["rudder"].set_double_value(0.0)
         # run_ic zeroes the wind: inject the start point's, then let JSBSim recompute its forces there
         # without advancing time.
-        self._inject_wind(initial.x_m, initial.y_m, initial.z_m, 0.0)
+        self._position[:] = (initial.x_m, initial.y_m, initial.z_m)
+        self._inject_wind(0.0)
+        if self._rho_target is not None:
+            self._hold_density(self._density())
+        # JSBSim's alpha-dot uses the accelerations of the step before, left over from the previous
+        # flight after run_ic: a few steps without time let it converge to this state's own.
         self.fdm.suspend_integration()
-        self.fdm.run()
+        for _ in range(3):
+            self.fdm.run()
         self.fdm.resume_integration()
-        self._air = (*self._air[:6], self._loop_getters[-1]() * M_PER_FT, 0.0)
+        self._switch_ground_reactions(initial.z_m)
+        airspeed = self._loop_getters[LOOP_READS.index("velocities/vt-fps")]() * M_PER_FT
+        self._air = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, airspeed, 0.0)  # no airspeed rate at the start
         self._state = None
         state = self._read_state()
         if state.status is FlightStatus.NON_FINITE:
@@ -529,14 +630,24 @@ class JSBSimGlider:
         state = self._state
         if state is None:
             raise BackendError("jsbsim: step() called before reset()")
-        if state.status.ended:
+        if state.status is not FlightStatus.FLYING:
             raise BackendError(
                 f"jsbsim: the flight ended at t = {state.t_s:.6g} s ({state.status.value}); call reset()"
             )
-        n = self._substeps(dt_s)
+        last_dt, n = self._substeps_of
+        if dt_s != last_dt:
+            n = self._substeps(dt_s)
         alpha_c, beta_c, mu_c = command.alpha_rad, command.beta_rad, command.mu_rad
         if not math.isfinite(alpha_c + beta_c + mu_c):
             raise ParameterError(f"command: expected finite alpha_rad, beta_rad, mu_rad, got {command!r}")
+        # A Command means what it means on the point mass: angles to the inertial velocity (MODELS.md
+        # §3). The loops track the air-relative angles, so the command is shifted by the measured
+        # difference between the two, which only wind makes non-zero.
+        if self.command_frame == "inertial":
+            alpha_air, beta_air, mu_air = self._air[:3]
+            alpha_c += alpha_air - state.alpha_rad
+            beta_c += beta_air - state.beta_rad
+            mu_c += math.remainder(mu_air - state.mu_rad, 2.0 * math.pi)
         self._command = (alpha_c, beta_c, mu_c)
         dt = self.dt_s
         set_elevator, set_aileron, set_rudder = self._set_surfaces
@@ -546,8 +657,7 @@ class JSBSimGlider:
                 status = self._sense()
                 if status is not FlightStatus.FLYING:
                     return self._read_state()
-                pos = self._position
-                self._inject_wind(pos[0], pos[1], pos[2], self._steps * dt)
+                self._inject_wind(self._steps * dt)
             alpha, beta, mu, alphadot, betadot, mudot, airspeed, airspeed_rate = self._air
             surfaces = update(
                 alpha_c, beta_c, mu_c, alpha, beta, mu, alphadot, betadot, mudot, airspeed, airspeed_rate, dt
@@ -562,28 +672,27 @@ class JSBSimGlider:
         return self._read_state()
 
     def log_fields(self) -> dict[str, float]:
-        """The air-relative angles the loops track, their tracking errors and the surface commands."""
+        """What the loops track beyond the AircraftState (whose ``alpha_air_rad``/``beta_air_rad`` are
+        the measured vane angles): the air-relative bank, the tracking errors (the command, shifted to
+        air-relative angles, minus the air-relative angle), the normalized surface commands and the
+        density."""
         alpha, beta, mu = self._air[:3]
         alpha_c, beta_c, mu_c = self._command
         return {
-            "alpha_air_rad": alpha,
-            "beta_air_rad": beta,
             "mu_air_rad": mu,
             "alpha_error_rad": alpha_c - alpha,
             "beta_error_rad": beta_c - beta,
             "mu_error_rad": math.remainder(mu_c - mu, 2.0 * math.pi),
-            "elevator_cmd": self._surfaces[0],
-            "aileron_cmd": self._surfaces[1],
-            "rudder_cmd": self._surfaces[2],
+            "elevator_norm": self._surfaces[0],
+            "aileron_norm": self._surfaces[1],
+            "rudder_norm": self._surfaces[2],
             "rho_kgpm3": self._density() * RHO_KGPM3_PER_SLUG_FT3,
         }
 
     # -- internals -------------------------------------------------------------------------------
 
     def _substeps(self, dt_s: float) -> int:
-        last_dt, last_n = self._substeps_of
-        if dt_s == last_dt:
-            return last_n
+        """How many JSBSim steps make ``dt_s`` (cached in ``_substeps_of``)."""
         dt_s = check_positive("dt_s", dt_s)
         n = round(dt_s / self.dt_s)
         if n < 1 or abs(n * self.dt_s - dt_s) > 1e-9 * max(1.0, dt_s) + 1e-6 * self.dt_s:
@@ -594,10 +703,9 @@ class JSBSimGlider:
         self._substeps_of = (dt_s, n)
         return n
 
-    def _inject_wind(self, x: float, y: float, z: float, t_s: float) -> None:
-        pos = self._position
-        pos[0], pos[1], pos[2] = x, y, z
-        wn, we, wu = self.wind.wind_at(pos, t_s).tolist()
+    def _inject_wind(self, t_s: float) -> None:
+        """Write the field's wind at ``_position`` and ``t_s`` into JSBSim (used by its next step)."""
+        wn, we, wu = self.wind.wind_at(self._position, t_s).tolist()
         set_north, set_east, set_down = self._set_wind
         set_north(wn * FT_PER_M)
         set_east(we * FT_PER_M)
@@ -606,17 +714,16 @@ class JSBSimGlider:
 
     def _sense(self) -> FlightStatus:
         """Read what the loops need after a JSBSim step (position into ``_position``); the status."""
-        north, east, agl, wow, alpha, beta, phi, theta, alphadot, betadot, phidot, vt = [
+        north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, rho = [
             get() for get in self._loop_getters
         ]
-        return self._take_air(north, east, agl, wow, alpha, beta, phi, theta, alphadot, betadot, phidot, vt)
+        return self._take_air(north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, rho)
 
     def _take_air(
         self,
         north: float,
         east: float,
         agl: float,
-        wow: float,
         alpha: float,
         beta: float,
         phi: float,
@@ -625,9 +732,16 @@ class JSBSimGlider:
         betadot: float,
         phidot: float,
         vt: float,
+        rho: float,
     ) -> FlightStatus:
-        """Store one JSBSim step's loop measurements (SI) and say whether the flight goes on."""
+        """Store one JSBSim step's loop measurements (SI), hold the density, and say whether the flight
+        goes on."""
+        target = self._rho_target
+        if target is not None and abs(rho - target) > 1e-6 * target:
+            self._hold_density(rho)
         z = agl * M_PER_FT
+        if (z < CONTACT_CHECK_M) is not self._ground_reactions_on:
+            self._switch_ground_reactions(z)
         pos = self._position
         pos[0] = self._origin[0] + north * M_PER_FT
         pos[1] = self._origin[1] + east * M_PER_FT
@@ -646,7 +760,7 @@ class JSBSimGlider:
         )
         if not math.isfinite(z + alpha + mu + airspeed):
             return FlightStatus.NON_FINITE
-        if z <= 0.0 or wow > 0.5:
+        if z <= 0.0 or (z < CONTACT_CHECK_M and any(wow() > 0.5 for wow in self._contacts)):
             return FlightStatus.GROUND_CONTACT
         if airspeed < MIN_AIRSPEED_MPS:
             return FlightStatus.ZERO_SPEED
@@ -656,15 +770,28 @@ class JSBSimGlider:
             return FlightStatus.LOSS_OF_CONTROL
         return FlightStatus.FLYING
 
+    def _switch_ground_reactions(self, z_m: float) -> None:
+        on = z_m < CONTACT_CHECK_M
+        self._set_ground_reactions(1.0 if on else 0.0)
+        self._ground_reactions_on = on
+
+    def _hold_density(self, rho_slugft3: float) -> None:
+        """Scale JSBSim's sea-level pressure so that the density here becomes the target (the density
+        at a given height is proportional to it); takes effect at the next JSBSim step."""
+        if not rho_slugft3 > 0.0:
+            return
+        self._pressure_scale *= self._rho_target / rho_slugft3
+        self._set_sea_level_pressure(self._sea_level_pressure * self._pressure_scale)
+
     def _read_state(self) -> AircraftState:
         """The full state after the last JSBSim step. Also refreshes the loops' measurements and
         injects the wind at this state's position and time, which the next JSBSim step uses."""
-        (north, east, agl, wow, alpha, beta, phi, theta, alphadot, betadot, phidot, vt,
+        (north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, rho,
          vn, ve, vd, u, v, w, udot, vdot, wdot, p, q, r) = [get() for get in self._getters]  # fmt: skip
-        status = self._take_air(north, east, agl, wow, alpha, beta, phi, theta, alphadot, betadot, phidot, vt)
+        status = self._take_air(north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, rho)
         x, y, z = self._position.tolist()
         t_s = self._steps * self.dt_s
-        self._inject_wind(x, y, z, t_s)
+        self._inject_wind(t_s)
         wn, we, wu = self._wind
 
         vn, ve, vd = vn * M_PER_FT, ve * M_PER_FT, vd * M_PER_FT
@@ -715,7 +842,11 @@ class JSBSimGlider:
         return state
 
 
-OPTIONS = ("dt_s", "latitude_deg", "longitude_deg", "airspeed_hold_mps", "aircraft_dir")
+OPTIONS = (
+    "dt_s", "latitude_deg", "longitude_deg", "airspeed_hold_mps", "rho_kgpm3", "isa", "aircraft_dir",
+    "command_frame",
+)  # fmt: skip
+COMMAND_FRAMES = ("inertial", "air")
 """The option keys ``build`` accepts."""
 
 
@@ -733,6 +864,7 @@ __all__ = [
     "OPTIONS",
     "JSBSimAirframe",
     "JSBSimGlider",
+    "bare_fdm",
     "build",
     "check_properties",
     "euler_from_flight_angles_rad",

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from soarlab.aircraft.airframes import BeelerAirframe, get_airframe
 from soarlab.aircraft.base import Aircraft, CalmAir, Command, InitialState
-from soarlab.units import RAD_PER_DEG
+from soarlab.units import RAD_PER_DEG, RHO_SEA_LEVEL_KGPM3
 
 TWIN_CASES_DEG = ((2.0, 0.0), (4.1, 0.0), (8.0, 0.0), (6.0, 30.0))
 """(alpha, mu) in degrees: three wings-level points across the polar and one 30-degree turn."""
@@ -41,17 +41,22 @@ class SteadyFlight:
 
 
 def steady_glide_initial(
-    airframe: BeelerAirframe, alpha_rad: float, mu_rad: float = 0.0, z_m: float = 300.0
+    airframe: BeelerAirframe,
+    alpha_rad: float,
+    mu_rad: float = 0.0,
+    z_m: float = 300.0,
+    *,
+    isa: bool = False,
 ) -> InitialState:
     """The point mass's steady flight at ``alpha``, bank ``mu``, sideslip 0 in still air at ``z_m``
     (MODELS.md §3 with Vdot = gammadot = 0): ``tan(gamma) = -CD / (CL cos(mu))`` and
-    ``V^2 = 2 W cos(gamma) / (rho S CL cos(mu))``, ISA density at ``z_m``."""
+    ``V^2 = 2 W cos(gamma) / (rho S CL cos(mu))``; rho 1.225 kg/m^3, or ISA's at ``z_m``."""
     from soarlab.aircraft.point_mass import isa_density_kgpm3
 
     CL = airframe.lift_coefficient(alpha_rad)
     CD = airframe.drag_coefficient(CL, 0.0)
     gamma = -math.atan(CD / (CL * math.cos(mu_rad)))
-    rho = isa_density_kgpm3(z_m)
+    rho = isa_density_kgpm3(z_m) if isa else RHO_SEA_LEVEL_KGPM3
     V = math.sqrt(
         2.0 * airframe.weight_N() * math.cos(gamma) / (rho * airframe.wing_area_m2 * CL * math.cos(mu_rad))
     )
@@ -110,10 +115,10 @@ def twin_pair(
     from soarlab.aircraft.point_mass import build as build_point_mass
 
     airframe = get_airframe("beeler_glider")
-    initial = steady_glide_initial(airframe, alpha_rad, mu_rad)
+    initial = steady_glide_initial(airframe, alpha_rad, mu_rad, isa=True)
     command = Command(alpha_rad=alpha_rad, mu_rad=mu_rad)
     point_mass = build_point_mass("beeler_glider", CalmAir(), {"isa": True})
-    twin = build_jsbsim("beeler_glider", CalmAir(), {"dt_s": dt_s})
+    twin = build_jsbsim("beeler_glider", CalmAir(), {"dt_s": dt_s, "isa": True})
     kwargs = {"dt_s": dt_s, "settle_s": settle_s, "window_s": window_s}
     return fly_steady(point_mass, command, initial, **kwargs), fly_steady(twin, command, initial, **kwargs)
 
@@ -143,19 +148,24 @@ def print_twin_table() -> None:
         print(f"{alpha_deg:6.1f} {mu_deg:4.0f} | " + " | ".join(cells))
 
 
-def print_speed(airframe: str = "beeler_glider", dt_s: float = 0.001, steps: int = 20000) -> None:
-    """Bare FGFDMExec.run() rate against the backend's full step (wind, loops, state), one JSBSim
-    step per backend step; best of five runs each."""
+def print_speed(
+    airframe: str = "beeler_glider", dt_s: float = 0.001, steps: int = 5000, repeats: int = 10
+) -> None:
+    """Steps per second of a plain FGFDMExec.run() (the same model, every JSBSim model on) against the
+    backend's full step (wind query and injection, inner loops, AircraftState), one JSBSim step per
+    backend step; best of ``repeats`` runs of ``steps`` each, interleaved."""
+    from soarlab.aircraft.jsbsim_backend import bare_fdm
     from soarlab.aircraft.jsbsim_backend import build as build_jsbsim
 
     aircraft = build_jsbsim(airframe, CalmAir(), {"dt_s": dt_s})
-    alpha = aircraft.airframe.best_glide_alpha_rad
-    initial = InitialState(z_m=2000.0, V_mps=20.0 if airframe == "sgs126" else 16.0, alpha_rad=alpha)
+    alpha = aircraft.airframe.best_glide_alpha_rad()
+    V = 20.0 if airframe == "sgs126" else 16.0
+    initial = InitialState(z_m=2000.0, V_mps=V, alpha_rad=alpha)
     command = Command(alpha_rad=alpha)
+    plain = bare_fdm(airframe, dt_s, V_mps=V)
     bare = full = 0.0
-    for _ in range(5):
-        aircraft.reset(initial)
-        run = aircraft.fdm.run
+    for _ in range(repeats):
+        run = plain.run
         start = time.perf_counter()
         for _ in range(steps):
             run()

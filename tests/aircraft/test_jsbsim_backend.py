@@ -1,0 +1,492 @@
+"""The JSBSim backend (soarlab/aircraft/jsbsim_backend.py): frames, initial conditions, wind injection,
+inner loops, flight end and errors. Expected values are derived here from the equations of MODELS.md §3
+or from the backend's own earlier outputs (invariants), never pasted in."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from soarlab.aircraft import jsbsim_backend as jb
+from soarlab.aircraft.airframes import get_airframe
+from soarlab.aircraft.base import CalmAir, Command, FlightStatus, InitialState, UniformWind
+from soarlab.aircraft.registry import build_aircraft
+from soarlab.aircraft.twin_check import steady_glide_initial
+from soarlab.errors import BackendError, ParameterError
+from soarlab.units import G_MPS2, RAD_PER_DEG
+
+DT = 0.005
+BEELER = get_airframe("beeler_glider")
+ALPHA = BEELER.best_glide_alpha_rad()
+
+
+def make(wind=None, airframe: str = "beeler_glider", **options) -> jb.JSBSimGlider:
+    return jb.build(airframe, wind or CalmAir(), {"dt_s": DT, **options})
+
+
+@pytest.fixture(scope="module")
+def calm() -> jb.JSBSimGlider:
+    return make()
+
+
+def fly(glider, command_at, initial: InitialState, duration_s: float, dt_s: float = DT):
+    """Fly ``command_at(t)`` for ``duration_s``; the states and the log fields after every step."""
+    states, logs = [glider.reset(initial)], [glider.log_fields()]
+    for k in range(round(duration_s / dt_s)):
+        states.append(glider.step(command_at(k * dt_s), dt_s))
+        logs.append(glider.log_fields())
+        if states[-1].status.ended:
+            break
+    return states, logs
+
+
+def column(items, name: str) -> np.ndarray:
+    return np.array([item[name] if isinstance(item, dict) else getattr(item, name) for item in items])
+
+
+def body_axes(phi: float, theta: float, psi: float) -> np.ndarray:
+    """Rows: body x, y, z in NED from 3-2-1 (yaw, pitch, roll) Euler angles."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return np.array(
+        [
+            [ct * cp, ct * sp, -st],
+            [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
+            [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct],
+        ]
+    )
+
+
+def trapezoid(rate: np.ndarray, dt_s: float = DT) -> np.ndarray:
+    """Running trapezoidal integral of samples ``dt_s`` apart, starting at 0."""
+    return np.concatenate([[0.0], np.cumsum(0.5 * dt_s * (rate[1:] + rate[:-1]))])
+
+
+def settle_time(t: np.ndarray, y: np.ndarray, target: float, band: float) -> float:
+    """Time after which ``y`` stays within ``band`` of ``target``."""
+    outside = np.nonzero(np.abs(y - target) > band)[0]
+    return 0.0 if len(outside) == 0 else float(t[outside[-1]])
+
+
+# -- frames ----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("chi_deg", [0.0, 135.0, -60.0])
+@pytest.mark.parametrize("gamma_deg", [-8.0, 0.0, 5.0])
+@pytest.mark.parametrize(
+    "mu_deg,alpha_deg,beta_deg", [(0.0, 4.0, 0.0), (30.0, 6.0, -3.0), (-45.0, -2.0, 8.0)]
+)
+def test_euler_angles_round_trip_through_the_flight_angles(chi_deg, gamma_deg, mu_deg, alpha_deg, beta_deg):
+    chi, gamma, mu, alpha, beta = (a * RAD_PER_DEG for a in (chi_deg, gamma_deg, mu_deg, alpha_deg, beta_deg))
+    phi, theta, psi = jb.euler_from_flight_angles_rad(chi, gamma, mu, alpha, beta)
+    velocity_ned = np.array(
+        [math.cos(gamma) * math.cos(chi), math.cos(gamma) * math.sin(chi), -math.sin(gamma)]
+    )
+    u, v, w = body_axes(phi, theta, psi) @ velocity_ned
+    # The point mass's convention: the velocity's body components are (ca cb, sb, sa cb).
+    ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
+    assert (u, v, w) == pytest.approx((ca * cb, sb, sa * cb), abs=1e-12)
+    assert jb.flight_angles_rad(phi, theta, u, v, w) == pytest.approx((alpha, beta, mu), abs=1e-12)
+
+
+def test_bank_of_a_level_turn_from_the_euler_angles():
+    alpha, mu = 0.07, 30.0 * RAD_PER_DEG
+    # Level (gamma = 0), no sideslip: body x = cos(a) x_w - sin(a) z_w, z = sin(a) x_w + cos(a) z_w, y = y_w
+    # with x_w = north, y_w = (0, cos mu, sin mu), z_w = (0, -sin mu, cos mu) in NED.
+    theta = math.asin(math.sin(alpha) * math.cos(mu))
+    phi = math.atan2(math.sin(mu), math.cos(alpha) * math.cos(mu))
+    assert jb.wind_axis_bank_rad(phi, theta, alpha, 0.0) == pytest.approx(mu, abs=1e-12)
+    assert phi > mu  # the body rolls a little more than the wind axes when alpha > 0
+
+
+# -- initial state, frames in flight, derivatives --------------------------------------------------
+
+
+def test_reset_reproduces_the_initial_state(calm):
+    initial = InitialState(
+        x_m=120.0, y_m=-40.0, z_m=250.0, V_mps=15.0, heading_rad=1.0, gamma_rad=-0.05,
+        alpha_rad=0.07, beta_rad=0.02, mu_rad=0.1,
+    )  # fmt: skip
+    state = calm.reset(initial)
+    assert state.t_s == 0.0 and state.status is FlightStatus.FLYING
+    assert (state.x_m, state.y_m, state.z_m) == pytest.approx((120.0, -40.0, 250.0), abs=1e-6)
+    assert (state.V_mps, state.gamma_rad, state.chi_rad) == pytest.approx((15.0, -0.05, 1.0), abs=1e-9)
+    assert (state.alpha_rad, state.beta_rad, state.mu_rad) == pytest.approx((0.07, 0.02, 0.1), abs=1e-9)
+    assert state.airspeed_mps == pytest.approx(15.0, abs=1e-9)  # still air
+    assert state.energy_height_m == pytest.approx(250.0 + 15.0**2 / (2 * G_MPS2), abs=1e-6)
+    # In still air the vane angles are the inertial ones.
+    assert (state.alpha_air_rad, state.beta_air_rad) == pytest.approx((0.07, 0.02), abs=1e-9)
+    assert calm.reset(InitialState(alpha_rad=None)).alpha_rad == pytest.approx(ALPHA, abs=1e-9)
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 90.0, -150.0])
+def test_position_is_north_east_and_integrates_the_velocity(calm, heading_deg):
+    initial = InitialState(x_m=10.0, y_m=20.0, z_m=300.0, V_mps=16.0, heading_rad=heading_deg * RAD_PER_DEG)
+    states, _ = fly(calm, lambda t: Command(ALPHA, 0.0, 0.3), initial, 8.0)
+    V, gamma, chi = column(states, "V_mps"), column(states, "gamma_rad"), column(states, "chi_rad")
+    horizontal = V * np.cos(gamma)
+    assert np.max(np.abs(column(states, "x_m") - (10.0 + trapezoid(horizontal * np.cos(chi))))) < 0.05
+    assert np.max(np.abs(column(states, "y_m") - (20.0 + trapezoid(horizontal * np.sin(chi))))) < 0.05
+    # The first second goes along the initial heading, turning right (towards +chi) at mu > 0.
+    k = round(1.0 / DT)
+    travelled = math.atan2(states[k].y_m - 20.0, states[k].x_m - 10.0)
+    mean_course = math.atan2(np.mean(np.sin(chi[:k])), np.mean(np.cos(chi[:k])))
+    assert math.remainder(travelled - mean_course, 2 * math.pi) == pytest.approx(0.0, abs=0.005)
+    assert math.remainder(chi[k] - heading_deg * RAD_PER_DEG, 2 * math.pi) > 0.05
+
+
+def test_reported_rates_match_finite_differences(calm):
+    """gammadot, zdot and the energy rate are derived from JSBSim's accelerations; compare them with
+    central differences of gamma, z and the energy height during a roll and pull."""
+    initial = InitialState(z_m=300.0, V_mps=15.0, alpha_rad=ALPHA)
+    states, _ = fly(
+        calm,
+        lambda t: Command(ALPHA + (0.03 if t > 1.0 else 0.0), 0.0, 0.5 if t > 2.0 else 0.0),
+        initial,
+        6.0,
+    )
+    t = column(states, "t_s")
+    for value, rate, tol in (
+        ("gamma_rad", "gammadot_radps", 2e-3),
+        ("z_m", "zdot_mps", 1e-3),
+        ("energy_height_m", "energy_rate_mps", 2e-3),
+    ):
+        y = column(states, value)
+        central = (y[2:] - y[:-2]) / (t[2:] - t[:-2])
+        reported = column(states, rate)[1:-1]
+        assert np.max(np.abs(central - reported)[10:]) < tol, value
+        assert np.ptp(reported) > 10 * tol, f"{rate} barely moved: the comparison would be empty"
+
+
+# -- wind ------------------------------------------------------------------------------------------
+
+
+def air_relative_start(wind: np.ndarray, alpha: float = ALPHA) -> InitialState:
+    """The start whose air-relative motion is the still-air steady glide at ``alpha`` (heading north),
+    in the wind ``(north, east, up)``: same attitude, inertial velocity = air velocity + wind."""
+    calm_start = steady_glide_initial(BEELER, alpha, z_m=300.0)
+    Va, gamma_a = calm_start.V_mps, calm_start.gamma_rad
+    phi, theta, psi = jb.euler_from_flight_angles_rad(0.0, gamma_a, 0.0, alpha, 0.0)
+    velocity = Va * np.array([math.cos(gamma_a), 0.0, math.sin(gamma_a)]) + wind  # (north, east, up)
+    ned = np.array([velocity[0], velocity[1], -velocity[2]])
+    u, v, w = body_axes(phi, theta, psi) @ ned
+    alpha_i, beta_i, mu_i = jb.flight_angles_rad(phi, theta, u, v, w)
+    V = float(np.linalg.norm(velocity))
+    return InitialState(
+        z_m=300.0, V_mps=V, heading_rad=math.atan2(velocity[1], velocity[0]),
+        gamma_rad=math.asin(velocity[2] / V), alpha_rad=alpha_i, beta_rad=beta_i, mu_rad=mu_i,
+    )  # fmt: skip
+
+
+def test_uniform_updraft_reduces_the_steady_sink_by_its_speed():
+    sinks = []
+    for up in (0.0, 2.0):
+        glider = make(UniformWind(up_mps=up), command_frame="air")
+        states, _ = fly(glider, lambda t: Command(ALPHA), air_relative_start(np.array([0.0, 0.0, up])), 30.0)
+        window = states[-round(10.0 / DT) :]
+        sinks.append(-np.mean(column(window, "zdot_mps")))
+        assert states[-1].wind_up_mps == up
+        assert np.mean(column(states[-100:], "alpha_air_rad")) == pytest.approx(ALPHA, abs=2e-4)
+    assert sinks[0] - sinks[1] == pytest.approx(2.0, abs=0.05)
+    steady = steady_glide_initial(BEELER, ALPHA)
+    assert sinks[0] == pytest.approx(-steady.V_mps * math.sin(steady.gamma_rad), rel=0.005)
+
+
+def test_uniform_horizontal_wind_drifts_the_track_by_wind_times_time():
+    wind = np.array([-1.5, 3.0, 0.0])
+    tracks = []
+    for w in (np.zeros(3), wind):
+        glider = make(UniformWind(north_mps=w[0], east_mps=w[1]), command_frame="air")
+        states, _ = fly(glider, lambda t: Command(ALPHA, 0.0, 0.2), air_relative_start(w), 20.0)
+        tracks.append(
+            np.column_stack([column(states, n) for n in ("t_s", "x_m", "y_m", "z_m", "airspeed_mps")])
+        )
+    calm_track, windy = tracks
+    t = calm_track[:, 0]
+    drift = windy[:, 1:3] - calm_track[:, 1:3]
+    assert np.max(np.abs(drift - np.outer(t, wind[:2]))) < 0.01 * np.linalg.norm(wind[:2]) * t[-1]
+    # The air-relative motion is unchanged: height and airspeed follow the still-air flight.
+    assert np.max(np.abs(windy[:, 3] - calm_track[:, 3])) < 0.05
+    # (0.2 % allowed: JSBSim's Coriolis acceleration, 2 Omega x W ~ 5e-4 m/s^2, acts on the ground speed)
+    assert np.max(np.abs(windy[:, 4] - calm_track[:, 4])) < 0.03
+
+
+# -- inner loops -----------------------------------------------------------------------------------
+
+
+def test_bank_step_settles_without_sustained_oscillation(calm):
+    target = 30.0 * RAD_PER_DEG
+    states, logs = fly(
+        calm,
+        lambda t: Command(ALPHA, 0.0, target if t >= 2.0 else 0.0),
+        steady_glide_initial(BEELER, ALPHA),
+        14.0,
+    )
+    t, mu = column(states, "t_s") - 2.0, column(logs, "mu_air_rad")
+    after = t >= 0.0
+    assert settle_time(t[after], mu[after], target, 0.05 * target) < 1.5  # within 5 % in 1.5 s
+    assert np.max(mu) < 1.10 * target  # overshoot under 10 %
+    assert np.ptp(mu[t > 7.0]) < 0.2 * RAD_PER_DEG  # no sustained oscillation
+    assert abs(mu[-1] - target) < 0.1 * RAD_PER_DEG
+
+
+def test_sideslip_step_settles_without_sustained_oscillation(calm):
+    target = 5.0 * RAD_PER_DEG
+    states, logs = fly(
+        calm,
+        lambda t: Command(ALPHA, target if t >= 2.0 else 0.0, 0.0),
+        steady_glide_initial(BEELER, ALPHA),
+        10.0,
+    )
+    t, beta = column(states, "t_s") - 2.0, column(states, "beta_air_rad")
+    after = t >= 0.0
+    assert settle_time(t[after], beta[after], target, 0.05 * target) < 2.0
+    assert np.max(beta) < 1.10 * target
+    assert np.ptp(beta[t > 5.0]) < 0.05 * RAD_PER_DEG
+    assert abs(column(logs, "mu_air_rad")[-1]) < 0.5 * RAD_PER_DEG  # the bank loop keeps wings level
+
+
+def test_coordinated_turn_radius_is_v_squared_over_g_tan_mu(calm):
+    """MODELS.md §3 with C = 0 and a steady state: chidot = g tan(mu) / V, R = V^2 cos(gamma) / (g tan mu)."""
+    mu = 30.0 * RAD_PER_DEG
+    states, logs = fly(calm, lambda t: Command(ALPHA, 0.0, mu), steady_glide_initial(BEELER, ALPHA, mu), 30.0)
+    window = states[-round(10.0 / DT) :]
+    V, gamma = np.mean(column(window, "V_mps")), np.mean(column(window, "gamma_rad"))
+    turned = np.sum(np.remainder(np.diff(column(window, "chi_rad")) + math.pi, 2 * math.pi) - math.pi)
+    radius = V * math.cos(gamma) / (turned / (window[-1].t_s - window[0].t_s))
+    g = 9.806  # JSBSim's gravity less the centrifugal term at 45 deg latitude
+    assert radius == pytest.approx(V**2 * math.cos(gamma) / (g * math.tan(mu)), rel=0.05)
+    assert radius == pytest.approx(V**2 * math.cos(gamma) / (g * math.tan(mu)), rel=0.01)
+    errors = logs[-1]
+    assert abs(errors["mu_error_rad"]) < 0.05 * RAD_PER_DEG
+    assert abs(errors["beta_error_rad"]) < 0.05 * RAD_PER_DEG
+    assert abs(errors["alpha_error_rad"]) < 0.05 * RAD_PER_DEG
+
+
+def test_airspeed_hold_replaces_the_alpha_hold():
+    glider = make(airspeed_hold_mps=19.0)
+    states, _ = fly(glider, lambda t: Command(ALPHA), steady_glide_initial(BEELER, ALPHA), 40.0)
+    assert np.mean(column(states[-400:], "airspeed_mps")) == pytest.approx(19.0, abs=0.05)
+    # Faster than best glide needs less lift: a lower alpha than commanded.
+    assert column(states, "alpha_air_rad")[-1] < ALPHA - 1.0 * RAD_PER_DEG
+
+
+# -- flight end ------------------------------------------------------------------------------------
+
+
+def test_ground_contact_ends_the_flight(calm):
+    states, _ = fly(calm, lambda t: Command(ALPHA), steady_glide_initial(BEELER, ALPHA, z_m=2.0), 20.0)
+    last = states[-1]
+    assert last.status is FlightStatus.GROUND_CONTACT
+    assert -0.05 < last.z_m < 0.1
+    assert last.t_s == pytest.approx(2.0 / 0.705, rel=0.1)  # the glide's sink rate
+    with pytest.raises(BackendError, match="ground_contact"):
+        calm.step(Command(ALPHA), DT)
+
+
+def test_a_flight_after_a_landing_is_the_same_as_a_first_flight():
+    """No state of an earlier flight (contact forces, loop integrators) leaks through reset."""
+    landed, fresh = make(), make()
+    fly(landed, lambda t: Command(ALPHA), steady_glide_initial(BEELER, ALPHA, z_m=1.0), 10.0)
+    start = steady_glide_initial(BEELER, ALPHA + 0.02, 0.3, z_m=200.0)
+    again, _ = fly(landed, lambda t: Command(ALPHA + 0.02, 0.01, 0.3), start, 3.0)
+    first, _ = fly(fresh, lambda t: Command(ALPHA + 0.02, 0.01, 0.3), start, 3.0)
+    assert again == first
+
+
+@pytest.mark.parametrize(
+    "command,status",
+    [
+        (Command(ALPHA, 0.0, 85.0 * RAD_PER_DEG), FlightStatus.LOSS_OF_CONTROL),
+        (Command(14.0 * RAD_PER_DEG), FlightStatus.STALL),
+    ],
+)
+def test_loss_of_control_and_stall_end_the_flight(calm, command, status):
+    states, logs = fly(calm, lambda t: command, steady_glide_initial(BEELER, ALPHA), 20.0)
+    assert states[-1].status is status
+    if status is FlightStatus.STALL:
+        assert states[-1].alpha_air_rad > BEELER.alpha_max_rad
+    else:
+        assert abs(logs[-1]["mu_air_rad"]) > jb.MU_LIMIT_RAD
+    assert all(s.status is FlightStatus.FLYING for s in states[:-1])
+
+
+class _BrokenWind:
+    def wind_at(self, position_m, t_s):
+        return np.full(np.shape(position_m), math.nan if t_s > 1.0 else 0.0)
+
+
+def test_non_finite_wind_gives_non_finite_status_not_silent_nans():
+    glider = make(_BrokenWind())
+    states, _ = fly(glider, lambda t: Command(ALPHA), steady_glide_initial(BEELER, ALPHA), 3.0)
+    assert states[-1].status is FlightStatus.NON_FINITE
+    assert 1.0 < states[-1].t_s <= 1.0 + 3 * DT  # the first NaN wind is injected just after 1 s
+    assert all(math.isfinite(s.z_m + s.V_mps + s.gammadot_radps) for s in states[:-1])
+    with pytest.raises(BackendError, match="non_finite"):
+        glider.step(Command(ALPHA), DT)
+
+
+# -- errors and start-up checks --------------------------------------------------------------------
+
+
+def test_jsbsim_missing_is_a_clear_backend_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "jsbsim", None)
+    with pytest.raises(BackendError, match="jsbsim package cannot be imported"):
+        make()
+
+
+def _write_airframe(root: Path, name: str, xml: str | None) -> None:
+    (root / name).mkdir(parents=True)
+    (root / name / "soarlab.yaml").write_text(
+        (jb.REPO_AIRCRAFT_DIR / "beeler_glider" / "soarlab.yaml")
+        .read_text()
+        .replace("model: beeler_glider", f"model: {name}")
+    )
+    if xml is not None:
+        (root / name / f"{name}.xml").write_text(xml)
+
+
+def test_missing_model_file_names_the_file(tmp_path):
+    _write_airframe(tmp_path, "ghost", None)
+    with pytest.raises(BackendError, match=r"model file missing: .*ghost[/\\]ghost\.xml"):
+        jb.build("ghost", CalmAir(), {"aircraft_dir": tmp_path})
+
+
+def test_broken_model_file_names_the_file(tmp_path):
+    _write_airframe(tmp_path, "broken", "<fdm_config name='broken'><metrics></fdm_config>")
+    with pytest.raises(BackendError, match=r"broken\.xml: not well-formed XML"):
+        jb.build("broken", CalmAir(), {"aircraft_dir": tmp_path})
+
+
+def test_model_jsbsim_rejects_names_the_file(tmp_path):
+    _write_airframe(tmp_path, "notaplane", "<?xml version='1.0'?><something_else/>")
+    with pytest.raises(BackendError, match=r"could not load .*notaplane\.xml"):
+        jb.build("notaplane", CalmAir(), {"aircraft_dir": tmp_path})
+
+
+def test_unknown_airframe_and_bad_parameter_file(tmp_path):
+    with pytest.raises(BackendError, match=r"no parameter file .*known airframes: .*beeler_glider"):
+        jb.build("nope", CalmAir(), {})
+    _write_airframe(tmp_path, "typo", None)
+    path = tmp_path / "typo" / "soarlab.yaml"
+    path.write_text(path.read_text().replace("  alpha: {kp:", "  alpha: {kq: 1.0, kp:"))
+    with pytest.raises(BackendError, match=r"soarlab\.yaml: loops\.alpha\.kq: unknown key"):
+        jb.load_airframe("typo", tmp_path)
+
+
+def test_unknown_option_and_bad_step():
+    with pytest.raises(ParameterError, match="unknown key 'dt'"):
+        jb.build("beeler_glider", CalmAir(), {"dt": 0.01})
+    glider = make()
+    with pytest.raises(BackendError, match="before reset"):
+        glider.step(Command(ALPHA), DT)
+    glider.reset(InitialState())
+    with pytest.raises(ParameterError, match="whole multiples"):
+        glider.step(Command(ALPHA), 0.0075)
+    assert glider.step(Command(ALPHA), 4 * DT).t_s == pytest.approx(4 * DT)
+
+
+def test_catalog_check_catches_a_misspelled_property(monkeypatch):
+    catalog = ["atmosphere/wind-down-fps (RW)", "aero/alpha-rad (R)", "fcs/elevator-cmd-norm (RW)"]
+    jb.check_properties(catalog, ["aero/alpha-rad"], ["atmosphere/wind-down-fps"], "test")
+    with pytest.raises(BackendError, match="'atmosphere/wind-dwn-fps' \\(written; not in the catalog\\)"):
+        jb.check_properties(catalog, [], ["atmosphere/wind-dwn-fps"], "test")
+    with pytest.raises(BackendError, match="'aero/alpha-rad' \\(written; catalog access is 'R'\\)"):
+        jb.check_properties(catalog, [], ["aero/alpha-rad"], "test")
+    # JSBSim itself would accept the misspelling silently; the backend refuses to start.
+    glider = make()
+    glider.fdm["atmosphere/wind-dwn-fps"] = 1.0
+    assert glider.fdm["atmosphere/wind-dwn-fps"] == 1.0
+    monkeypatch.setitem(jb.WRITE, "wind_down", "atmosphere/wind-dwn-fps")
+    with pytest.raises(BackendError, match="wind-dwn-fps"):
+        make()
+
+
+def test_density_is_constant_by_default_or_isa_on_request():
+    from soarlab.aircraft.point_mass import isa_density_kgpm3
+
+    # JSBSim's ISA converts the height to geopotential, the point mass's takes it as geopotential:
+    # 1.5e-4 apart in density at 3000 m.
+    cases = (
+        ({}, lambda z: 1.225, 2e-6),
+        ({"rho_kgpm3": 1.0}, lambda z: 1.0, 2e-6),
+        ({"isa": True}, isa_density_kgpm3, 3e-4),
+    )
+    for options, expected, rel in cases:
+        glider = make(**options)
+        for z in (50.0, 3000.0):
+            glider.reset(steady_glide_initial(BEELER, ALPHA, z_m=z))
+            assert glider.log_fields()["rho_kgpm3"] == pytest.approx(expected(z), rel=rel), (options, z)
+            for _ in range(400):  # 2 s of descent: the constant density follows the aircraft down
+                state = glider.step(Command(ALPHA), DT)
+            assert glider.log_fields()["rho_kgpm3"] == pytest.approx(expected(state.z_m), rel=rel), options
+    with pytest.raises(ParameterError, match="cannot be combined with isa"):
+        make(isa=True, rho_kgpm3=1.2)
+
+
+def test_jsbsim_prints_nothing_while_building_and_flying(capfd):
+    glider = make()
+    fly(glider, lambda t: Command(ALPHA), InitialState(), 1.0)
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_registry_builds_the_jsbsim_backend_with_the_paper_rate():
+    glider = build_aircraft("jsbsim", CalmAir())
+    assert isinstance(glider, jb.JSBSimGlider)
+    assert glider.airframe.name == "beeler_glider" and glider.dt_s == 0.001
+    assert glider.reset(InitialState()).status is FlightStatus.FLYING
+
+
+# -- the bundled full-size glider ------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def sgs126() -> jb.JSBSimGlider:
+    return make(airframe="sgs126")
+
+
+def test_sgs126_holds_a_coordinated_thirty_degree_turn(sgs126):
+    mu = 30.0 * RAD_PER_DEG
+    alpha = sgs126.airframe.best_glide_alpha_rad()
+    start = InitialState(z_m=600.0, V_mps=20.5, alpha_rad=alpha, mu_rad=mu, gamma_rad=-0.05)
+    states, logs = fly(sgs126, lambda t: Command(alpha, 0.0, mu), start, 40.0)
+    window = states[-round(10.0 / DT) :]
+    V, gamma = np.mean(column(window, "V_mps")), np.mean(column(window, "gamma_rad"))
+    turned = np.sum(np.remainder(np.diff(column(window, "chi_rad")) + math.pi, 2 * math.pi) - math.pi)
+    radius = V * math.cos(gamma) / (turned / (window[-1].t_s - window[0].t_s))
+    assert radius == pytest.approx(V**2 * math.cos(gamma) / (9.806 * math.tan(mu)), rel=0.05)
+    for name in ("alpha_error_rad", "beta_error_rad", "mu_error_rad"):
+        assert abs(logs[-1][name]) < 0.1 * RAD_PER_DEG, name
+
+
+def test_sgs126_best_glide_alpha_in_its_parameter_file_is_the_flown_best(sgs126):
+    best = sgs126.airframe.best_glide_alpha_rad()
+    ratios = []
+    for alpha in (best - 1.5 * RAD_PER_DEG, best, best + 1.5 * RAD_PER_DEG):
+        states, _ = fly(
+            sgs126, lambda t, a=alpha: Command(a), InitialState(z_m=800.0, V_mps=19.0, alpha_rad=alpha), 60.0
+        )
+        window = states[-round(15.0 / DT) :]
+        horizontal = column(window, "V_mps") * np.cos(column(window, "gamma_rad"))
+        ratios.append(np.mean(horizontal) / -np.mean(column(window, "zdot_mps")))
+    assert ratios[1] > ratios[0] and ratios[1] > ratios[2]
+    assert 20.0 < ratios[1] < 30.0  # a Schweizer 1-26 class glide (about 23:1 published)
+
+
+def test_default_command_frame_holds_the_inertial_angles_like_the_point_mass():
+    # In a 1 m/s updraft the inertial alpha is held (as the point mass holds it exactly) and the vane
+    # reads more, by about atan(w / V) at first (MODELS.md §3); the two differ only through the wind.
+    glider = make(UniformWind(up_mps=1.0))
+    # The wind's share of the angle moves with the pitch-up the updraft starts, so the elevator loop
+    # needs a few seconds to settle (measured: 2.8 deg off at 1.5 s, under 0.2 deg at 6 s).
+    states, logs = fly(glider, lambda t: Command(ALPHA), steady_glide_initial(BEELER, ALPHA), 10.0)
+    late = states[-round(1.0 / DT) :]
+    assert np.mean(column(late, "alpha_rad")) == pytest.approx(ALPHA, abs=1e-3)
+    assert np.all(column(late, "alpha_air_rad") > column(late, "alpha_rad") + 0.01)
+    assert abs(logs[-1]["alpha_error_rad"]) < 2e-3
