@@ -1,0 +1,78 @@
+"""``soarlab batch``: fly many seeded roll-outs of one scenario, in parallel and resumably."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from soarlab.commands._common import add_scenario_arguments, load_from_args
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "batch",
+        help="fly N seeded roll-outs of a scenario and write one table",
+        description=(
+            "Fly roll-outs 0..N-1 of a scenario, roll-out i with its own seed derived from the scenario "
+            "seed (soarlab.batch.rollout_seed: SeedSequence(seed, spawn_key=(rollouts purpose, i))), in "
+            "parallel worker processes, and write one table with a row per roll-out (index, seed, "
+            "flight status, end time, every summary metric, final |theta|) to DIR/batch.parquet (or "
+            ".csv). The table does not depend on the number of workers. Each finished roll-out is kept "
+            "under DIR/rollouts/NNN/ (always its theta log; the trajectory only with --keep-logs), so "
+            "re-running the same command after an interruption flies only the missing roll-outs; a "
+            "directory holding another scenario's batch is refused. Wall-clock timing goes to "
+            "DIR/batch_manifest.json, never into the table."
+        ),
+    )
+    add_scenario_arguments(parser)
+    parser.add_argument("--rollouts", type=int, default=50, metavar="N", help="number of roll-outs (50)")
+    parser.add_argument(
+        "--workers", type=int, default=None, metavar="N", help="worker processes (default: CPU count)"
+    )
+    parser.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="batch directory (default: runs/batch-<id>-<backend>-seed<seed>)",
+    )
+    parser.add_argument(
+        "--format", dest="fmt", choices=("parquet", "csv"), default="parquet", help="table format"
+    )
+    parser.add_argument(
+        "--keep-logs", action="store_true", help="keep each roll-out's trajectory and thermal logs"
+    )
+    parser.add_argument(
+        "--progress", action="store_true", help="show the progress bar even when stderr is not a terminal"
+    )
+    parser.set_defaults(handler=handle)
+
+
+def default_out(scenario) -> str:
+    return f"runs/batch-{scenario.id}-{scenario.backend}-seed{scenario.seed}"
+
+
+def handle(args: argparse.Namespace) -> int:
+    from soarlab.batch import finished_rollouts, format_summary, run_batch
+
+    scenario = load_from_args(args)
+    out = args.out or default_out(scenario)
+    try:
+        result = run_batch(
+            scenario,
+            out,
+            args.rollouts,
+            workers=args.workers,
+            fmt=args.fmt,
+            keep_logs=args.keep_logs,
+            progress=args.progress or sys.stderr.isatty(),
+        )
+    except KeyboardInterrupt:
+        kept = len([i for i in finished_rollouts(out) if i < args.rollouts])
+        print(
+            f"soarlab batch: {kept} of {args.rollouts} roll-outs are kept in {out}; "
+            "re-run the same command to fly the rest",
+            file=sys.stderr,
+        )
+        raise
+    print(format_summary(result))
+    return 0
