@@ -137,7 +137,7 @@ class _Recorder:
         theta = getattr(flight.learner, "theta", None)
         self.theta_size = 0 if theta is None else int(theta.size)
         self.writers: dict[str, TableWriter] = {}
-        self.last_step = -1
+        self.last_step = self.last_thermal_step = self.last_theta_step = -1
         if out_dir is None:
             return
         fmt = cfg.format
@@ -164,10 +164,13 @@ class _Recorder:
                 extra = self.backend_fields()
                 row += [float(extra[key]) for key in self.backend_keys]
             self.writers["trajectory"].append(row)
-        if force or step % self.thermal_every == 0:
+        # The final forced record adds a thermal or theta row only if its own grid skipped this step.
+        if step % self.thermal_every == 0 or (force and step != self.last_thermal_step):
+            self.last_thermal_step = step
             for thermal in self.flight.field.thermal_records(state.t_s, z_m=state.z_m):
                 self.writers["thermals"].append(thermal)
-        if self.theta_size and (force or step % self.theta_every == 0):
+        if self.theta_size and (step % self.theta_every == 0 or (force and step != self.last_theta_step)):
+            self.last_theta_step = step
             self.writers["theta"].append([state.t_s, *self.flight.learner.theta.ravel()])
 
     def close(self) -> dict[str, str]:
