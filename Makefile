@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 SCENARIO ?= scenarios/thermal_birth.yaml
 
-.PHONY: run test lint setup clean
+.PHONY: run test setup clean reproduce
 
 $(BIN)/soarlab: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +22,14 @@ test: setup
 	$(BIN)/ruff check soarlab tests benchmarks
 	$(BIN)/ruff format --check --quiet soarlab tests benchmarks
 	$(BIN)/pytest -q
+
+# docs/REPRODUCTION.md: the paper's 50-roll-out convergence chain on each backend (about 15-30 min
+# each on 2 cores); the small tables and figures are copied into docs/results/.
+reproduce: setup
+	$(BIN)/soarlab convergence --rollouts 50 --backend pointmass --out runs/paper_chain-pointmass
+	$(BIN)/python -m soarlab.report.export runs/paper_chain-pointmass docs/results/paper_chain-pointmass
+	$(BIN)/soarlab convergence --rollouts 50 --backend jsbsim --out runs/paper_chain-jsbsim
+	$(BIN)/python -m soarlab.report.export runs/paper_chain-jsbsim docs/results/paper_chain-jsbsim
 
 clean:
 	rm -rf $(VENV) runs
