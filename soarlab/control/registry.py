@@ -118,6 +118,19 @@ def _build_qlearning(params: dict[str, Any], *, alpha_policy, rng, control_dt_s)
     return QLearningController(config, alpha_policy=alpha_policy, rng=rng)
 
 
+def _build_qlambda(params: dict[str, Any], *, alpha_policy, rng, control_dt_s) -> Controller:
+    from soarlab.control.q_lambda import QLambdaConfig, QLambdaController
+
+    params = dict(params)
+    trace_decay = params.pop("trace_decay", QLambdaConfig.__dataclass_fields__["trace_decay"].default)
+    config = QLambdaConfig(_config(QLearningConfig, params), trace_decay=trace_decay)
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(
+            f"rng: qlambda needs a numpy Generator (seeding.generator(seed, 'exploration')), got {rng!r}"
+        )
+    return QLambdaController(config, alpha_policy=alpha_policy, rng=rng)
+
+
 def _build_straight(params: dict[str, Any], *, alpha_policy, rng, control_dt_s) -> Controller:
     _reject_unknown(params, ())
     return Straight(alpha_policy=alpha_policy)
@@ -133,6 +146,7 @@ def _build_climb_rule(params: dict[str, Any], *, alpha_policy, rng, control_dt_s
 
 CONTROLLERS: dict[str, Callable[..., Controller]] = {
     "qlearning": _build_qlearning,
+    "qlambda": _build_qlambda,
     "straight": _build_straight,
     "fixed_bank": _build_fixed_bank,
     "climb_rule": _build_climb_rule,

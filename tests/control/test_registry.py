@@ -14,6 +14,7 @@ from soarlab.control.alpha import AirRelativeAlpha, ConstantAlpha, GammadotDampi
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.base import Controller
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
+from soarlab.control.q_lambda import QLambdaController
 from soarlab.control.q_learning import QLearningController
 from soarlab.control.registry import build_controller, controller_names
 from soarlab.errors import ParameterError
@@ -30,9 +31,10 @@ def build(name, params=None, **kwargs):
 
 
 def test_every_name_builds_a_controller_with_the_best_glide_alpha(state_factory):
-    assert controller_names() == ["climb_rule", "fixed_bank", "qlearning", "straight"]
+    assert controller_names() == ["climb_rule", "fixed_bank", "qlambda", "qlearning", "straight"]
     kinds = {
         "qlearning": QLearningController,
+        "qlambda": QLambdaController,
         "straight": Straight,
         "fixed_bank": FixedBank,
         "climb_rule": ClimbRule,
