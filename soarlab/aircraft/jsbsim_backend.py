@@ -70,6 +70,9 @@ PARAMETER_FILE = "soarlab.yaml"
 MU_LIMIT_RAD = 80.0 * RAD_PER_DEG
 GAMMA_LIMIT_RAD = 89.0 * RAD_PER_DEG
 MIN_AIRSPEED_MPS = 1.0
+_FLYING = FlightStatus.FLYING
+"""The hot path compares with this: looking a member up on its Enum class costs about 0.2 us in Python
+3.11 (three times a step, 3 % of it)."""
 CONTACT_CHECK_M = 30.0
 """Below this height (larger than any airframe) JSBSim's ground reactions run and the contact points'
 weight-on-wheels flags are read; above it they cannot touch and the model is switched off (it costs
@@ -630,7 +633,7 @@ class JSBSimGlider:
         state = self._state
         if state is None:
             raise BackendError("jsbsim: step() called before reset()")
-        if state.status is not FlightStatus.FLYING:
+        if state.status is not _FLYING:
             raise BackendError(
                 f"jsbsim: the flight ended at t = {state.t_s:.6g} s ({state.status.value}); call reset()"
             )
@@ -655,7 +658,7 @@ class JSBSimGlider:
         for i in range(n):
             if i > 0:
                 status = self._sense()
-                if status is not FlightStatus.FLYING:
+                if status is not _FLYING:
                     return self._read_state()
                 self._inject_wind(self._steps * dt)
             alpha, beta, mu, alphadot, betadot, mudot, airspeed, airspeed_rate = self._air
@@ -768,7 +771,7 @@ class JSBSimGlider:
             return FlightStatus.STALL
         if abs(mu) > MU_LIMIT_RAD:
             return FlightStatus.LOSS_OF_CONTROL
-        return FlightStatus.FLYING
+        return _FLYING
 
     def _switch_ground_reactions(self, z_m: float) -> None:
         on = z_m < CONTACT_CHECK_M
@@ -809,7 +812,7 @@ class JSBSimGlider:
         gammadot = (vd * Vdot - a_down * V) / (V * horizontal) if horizontal > 0.0 else math.nan
         mu_i = wind_axis_bank_rad(phi, theta, alpha_i, beta_i)
 
-        if status is FlightStatus.FLYING:
+        if status is _FLYING:
             if not math.isfinite(V + gammadot + Vdot + mu_i):
                 status = FlightStatus.NON_FINITE
             elif abs(gamma) > GAMMA_LIMIT_RAD:

@@ -3,7 +3,7 @@
 ``python -m soarlab.aircraft.twin_check`` flies both at three angles of attack wings level and in a
 30-degree turn and prints airspeed, sink, glide ratio and turn radius side by side, with the relative
 differences (the numbers tests/aircraft/test_jsbsim_twin.py asserts). ``--speed`` instead measures
-JSBSim's bare ``run()`` rate against the backend's full step.
+JSBSim's bare ``run()`` rate against the backend's own ``run()`` and its full step.
 
 Both fly the same ISA atmosphere (the point mass with ``isa=True``) from the point mass's own steady
 state, so the point mass stays there and the twin only has to settle its attitude.
@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from soarlab.aircraft.airframes import BeelerAirframe, get_airframe
 from soarlab.aircraft.base import Aircraft, CalmAir, Command, InitialState
@@ -148,12 +150,17 @@ def print_twin_table() -> None:
         print(f"{alpha_deg:6.1f} {mu_deg:4.0f} | " + " | ".join(cells))
 
 
-def print_speed(
-    airframe: str = "beeler_glider", dt_s: float = 0.001, steps: int = 5000, repeats: int = 10
-) -> None:
-    """Steps per second of a plain FGFDMExec.run() (the same model, every JSBSim model on) against the
-    backend's full step (wind query and injection, inner loops, AircraftState), one JSBSim step per
-    backend step; best of ``repeats`` runs of ``steps`` each, interleaved."""
+def speed_rates(
+    airframe: str = "beeler_glider", dt_s: float = 0.001, steps: int = 4000, repeats: int = 15
+) -> dict[str, list[float]]:
+    """Steps per second, ``repeats`` times each, of: a plain FGFDMExec.run() of the airframe's model
+    with every JSBSim model on (``"bare"``); the backend's own FGFDMExec.run(), with the models it
+    switches off switched off (``"backend_run"``); the backend's full step, one JSBSim step per step
+    (``"full"``: wind query and injection, inner loops, AircraftState).
+
+    The three are timed in turn within each repeat, from the same start each time (run_ic, reset), on
+    the process's CPU time: other jobs on the machine then weigh on all three alike, and the ratios
+    of one repeat compare like with like."""
     from soarlab.aircraft.jsbsim_backend import bare_fdm
     from soarlab.aircraft.jsbsim_backend import build as build_jsbsim
 
@@ -163,27 +170,53 @@ def print_speed(
     initial = InitialState(z_m=2000.0, V_mps=V, alpha_rad=alpha)
     command = Command(alpha_rad=alpha)
     plain = bare_fdm(airframe, dt_s, V_mps=V)
-    bare = full = 0.0
-    for _ in range(repeats):
-        run = plain.run
-        start = time.perf_counter()
+    clock = time.process_time
+
+    def runs(run: Callable[[], bool]) -> float:
+        start = clock()
         for _ in range(steps):
             run()
-        bare = max(bare, steps / (time.perf_counter() - start))
-        aircraft.reset(initial)
+        return steps / (clock() - start)
+
+    def full() -> float:
         step = aircraft.step
-        start = time.perf_counter()
+        start = clock()
         for _ in range(steps):
             step(command, dt_s)
-        full = max(full, steps / (time.perf_counter() - start))
+        return steps / (clock() - start)
+
+    rates: dict[str, list[float]] = {"bare": [], "backend_run": [], "full": []}
+    for _ in range(repeats):
+        plain.run_ic()
+        rates["bare"].append(runs(plain.run))
+        aircraft.reset(initial)
+        rates["backend_run"].append(runs(aircraft.fdm.run))
+        aircraft.reset(initial)
+        rates["full"].append(full())
+    return rates
+
+
+def print_speed(airframe: str = "beeler_glider", **kwargs: Any) -> None:
+    """``speed_rates`` as one line: median rates, and the medians of the per-repeat ratios to bare."""
+    rates = speed_rates(airframe, **kwargs)
+    bare = rates["bare"]
+
+    def ratio(key: str) -> float:
+        return statistics.median(r / b for r, b in zip(rates[key], bare, strict=True))
+
+    median = {key: statistics.median(values) for key, values in rates.items()}
     print(
-        f"{airframe}: bare run() {bare:,.0f} steps/s, full step {full:,.0f} steps/s, ratio {full / bare:.2f}"
+        f"{airframe}: bare run() {median['bare']:,.0f} steps/s, backend's run() {median['backend_run']:,.0f} "
+        f"({ratio('backend_run'):.2f}x), full step {median['full']:,.0f} ({ratio('full'):.3f}x bare); "
+        f"medians of {len(bare)} interleaved repeats"
     )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--speed", action="store_true", help="measure bare run() vs full step rates")
+    parser.add_argument(
+        "--speed", action="store_true", help="measure bare run() against the backend's run() and full step"
+    )
     args = parser.parse_args(argv)
     if args.speed:
         print_speed("beeler_glider")

@@ -13,11 +13,12 @@ import pytest
 
 from soarlab.aircraft import jsbsim_backend as jb
 from soarlab.aircraft.airframes import get_airframe
-from soarlab.aircraft.base import CalmAir, Command, FlightStatus, InitialState, UniformWind
+from soarlab.aircraft.autopilot import InnerLoops
+from soarlab.aircraft.base import AircraftState, CalmAir, Command, FlightStatus, InitialState, UniformWind
 from soarlab.aircraft.registry import build_aircraft
 from soarlab.aircraft.twin_check import steady_glide_initial
 from soarlab.errors import BackendError, ParameterError
-from soarlab.units import G_MPS2, RAD_PER_DEG
+from soarlab.units import FT_PER_M, G_MPS2, M_PER_FT, RAD_PER_DEG
 
 DT = 0.005
 BEELER = get_airframe("beeler_glider")
@@ -490,3 +491,173 @@ def test_default_command_frame_holds_the_inertial_angles_like_the_point_mass():
     assert np.mean(column(late, "alpha_rad")) == pytest.approx(ALPHA, abs=1e-3)
     assert np.all(column(late, "alpha_air_rad") > column(late, "alpha_rad") + 0.01)
     assert abs(logs[-1]["alpha_error_rad"]) < 2e-3
+
+
+# -- the step against a plain restatement of it ----------------------------------------------------
+
+
+class DriftingBubble:
+    """Wind that changes along the flight and in time: a drifting Gaussian updraft over a sink, a
+    north wind growing with height and a gusting east wind."""
+
+    def wind_at(self, position_m, t_s):
+        p = np.asarray(position_m, dtype=float)
+        x, y, z = p[..., 0], p[..., 1], p[..., 2]
+        up = 2.5 * np.exp(-((x - 40.0 - 0.5 * t_s) ** 2 + (y - 10.0) ** 2) / (2 * 30.0**2)) - 0.3
+        return np.stack([1.0 + 0.01 * z, -2.0 + 0.5 * np.sin(0.3 * t_s) + 0.0 * x, up], axis=-1)
+
+
+class PlainStep:
+    """The backend's step written plainly, for any tuning of its hot path to be checked against: every
+    property read by name after every JSBSim step, the loops as PIDLoop calls composed as autopilot.py's
+    docstring says, the angles from the module's public functions, the state built by keywords. It
+    flies ``glider``'s JSBSim on from ``glider.reset(initial)`` (the density hold is the glider's own)."""
+
+    def __init__(self, glider: jb.JSBSimGlider, initial: InitialState) -> None:
+        self.glider, self.fdm = glider, glider.fdm
+        self.loops = InnerLoops(glider.airframe.loops)
+        self.loops.hold_airspeed(glider.loops.airspeed_target_mps)
+        self.origin = (initial.x_m, initial.y_m)
+        self.contacts = [
+            n for n in jb.catalog_access(self.fdm.get_property_catalog()) if jb.CONTACT_WOW.match(n)
+        ]
+        self.state = glider.reset(initial)
+        self.wind = (self.state.wind_north_mps, self.state.wind_east_mps, self.state.wind_up_mps)
+        self.position = (self.state.x_m, self.state.y_m, self.state.z_m)
+        self.steps = 0
+        self.air = self.air_angles(previous_airspeed=None)
+
+    def air_angles(self, previous_airspeed):
+        f = self.fdm
+        alpha, beta = f["aero/alpha-rad"], f["aero/beta-rad"]
+        mu = jb.wind_axis_bank_rad(f["attitude/phi-rad"], f["attitude/theta-rad"], alpha, beta)
+        airspeed = f["velocities/vt-fps"] * M_PER_FT
+        rate = 0.0 if previous_airspeed is None else (airspeed - previous_airspeed) / self.glider.dt_s
+        rates = f["aero/alphadot-rad_sec"], f["aero/betadot-rad_sec"], f["velocities/phidot-rad_sec"]
+        return (alpha, beta, mu, *rates, airspeed, rate)
+
+    def surfaces(self, alpha_c, beta_c, mu_c):
+        alpha, beta, mu, alpha_rate, beta_rate, mu_rate, airspeed, airspeed_rate = self.air
+        loops, p, dt = self.loops, self.loops.params, self.glider.dt_s
+        scale = loops.gain_scale(airspeed)
+        alpha_t = loops.alpha_target(alpha_c, airspeed, airspeed_rate, dt)
+        trim = p.elevator_trim_offset + p.elevator_trim_per_rad * alpha_t
+        pitch = loops.alpha_loop.update(alpha_t - alpha, alpha_rate, dt, scale, -trim)
+        aileron = loops.mu_loop.update(math.remainder(mu_c - mu, 2.0 * math.pi), mu_rate, dt, scale)
+        rudder = loops.beta_loop.update(beta_c - beta, beta_rate, dt, scale, p.aileron_to_rudder * aileron)
+        return -pitch, aileron, rudder
+
+    def step(self, command: Command, dt_s: float) -> AircraftState:
+        glider, f, state = self.glider, self.fdm, self.state
+        alpha_c, beta_c, mu_c = command.alpha_rad, command.beta_rad, command.mu_rad
+        if glider.command_frame == "inertial":
+            alpha_c += self.air[0] - state.alpha_rad
+            beta_c += self.air[1] - state.beta_rad
+            mu_c += math.remainder(self.air[2] - state.mu_rad, 2.0 * math.pi)
+        for _ in range(round(dt_s / glider.dt_s)):
+            elevator, aileron, rudder = self.surfaces(alpha_c, beta_c, mu_c)
+            f["fcs/elevator-cmd-norm"], f["fcs/aileron-cmd-norm"], f["fcs/rudder-cmd-norm"] = (
+                elevator,
+                aileron,
+                rudder,
+            )
+            f.run()
+            self.steps += 1
+            status = self.after_jsbsim_step()
+            if status is not FlightStatus.FLYING:
+                break
+        self.state = self.read_state(status)
+        return self.state
+
+    def after_jsbsim_step(self) -> FlightStatus:
+        glider, f = self.glider, self.fdm
+        rho, target = f["atmosphere/rho-slugs_ft3"], glider._rho_target
+        if target is not None and abs(rho - target) > 1e-6 * target:
+            glider._hold_density(rho)
+        z = f["position/h-agl-ft"] * M_PER_FT
+        if (z < jb.CONTACT_CHECK_M) is not (f[jb.GROUND_REACTIONS] == 1.0):
+            f[jb.GROUND_REACTIONS] = 1.0 if z < jb.CONTACT_CHECK_M else 0.0
+        x = self.origin[0] + f["position/from-start-neu-n-ft"] * M_PER_FT
+        y = self.origin[1] + f["position/from-start-neu-e-ft"] * M_PER_FT
+        self.position = (x, y, z)
+        self.air = self.air_angles(previous_airspeed=self.air[6])
+        wn, we, wu = glider.wind.wind_at(np.array(self.position), self.steps * glider.dt_s).tolist()
+        f["atmosphere/wind-north-fps"], f["atmosphere/wind-east-fps"] = wn * FT_PER_M, we * FT_PER_M
+        f["atmosphere/wind-down-fps"] = -wu * FT_PER_M
+        self.wind = (wn, we, wu)
+        alpha, mu, airspeed = self.air[0], self.air[2], self.air[6]
+        if not math.isfinite(z + alpha + mu + airspeed):
+            return FlightStatus.NON_FINITE
+        if z <= 0.0 or (z < jb.CONTACT_CHECK_M and any(f[n] > 0.5 for n in self.contacts)):
+            return FlightStatus.GROUND_CONTACT
+        if airspeed < jb.MIN_AIRSPEED_MPS:
+            return FlightStatus.ZERO_SPEED
+        if not glider.airframe.alpha_min_rad <= alpha <= glider.airframe.alpha_max_rad:
+            return FlightStatus.STALL
+        if abs(mu) > jb.MU_LIMIT_RAD:
+            return FlightStatus.LOSS_OF_CONTROL
+        return FlightStatus.FLYING
+
+    def read_state(self, status: FlightStatus) -> AircraftState:
+        f = self.fdm
+        vn, ve, vd = (f[f"velocities/v-{d}-fps"] * M_PER_FT for d in ("north", "east", "down"))
+        u, v, w = (f[f"velocities/{c}-fps"] for c in "uvw")
+        udot, vdot, wdot = (f[f"accelerations/{c}dot-ft_sec2"] for c in "uvw")
+        p, q, r = (f[f"velocities/{c}-rad_sec"] for c in "pqr")
+        phi, theta = f["attitude/phi-rad"], f["attitude/theta-rad"]
+        V_ft = math.sqrt(u * u + v * v + w * w)
+        V = V_ft * M_PER_FT
+        horizontal = math.hypot(vn, ve)
+        gamma = math.atan2(-vd, horizontal)
+        alpha_i, beta_i, mu_i = jb.flight_angles_rad(phi, theta, u, v, w)
+        # The earth-relative acceleration in body axes, d(uvw)/dt + omega x uvw, and its down component.
+        ax, ay, az = udot + q * w - r * v, vdot + r * u - p * w, wdot + p * v - q * u
+        ct = math.cos(theta)
+        a_down = (-math.sin(theta) * ax + math.sin(phi) * ct * ay + math.cos(phi) * ct * az) * M_PER_FT
+        Vdot = (u * udot + v * vdot + w * wdot) / V_ft * M_PER_FT
+        gammadot = (vd * Vdot - a_down * V) / (V * horizontal)
+        if status is FlightStatus.FLYING:
+            if not math.isfinite(V + gammadot + Vdot + mu_i):
+                status = FlightStatus.NON_FINITE
+            elif abs(gamma) > jb.GAMMA_LIMIT_RAD:
+                status = FlightStatus.LOSS_OF_CONTROL
+        (x, y, z), (wn, we, wu) = self.position, self.wind
+        return AircraftState(
+            t_s=self.steps * self.glider.dt_s, x_m=x, y_m=y, z_m=z, V_mps=V, gamma_rad=gamma,
+            chi_rad=math.atan2(ve, vn), alpha_rad=alpha_i, beta_rad=beta_i, mu_rad=mu_i, zdot_mps=-vd,
+            gammadot_radps=gammadot, energy_height_m=z + V * V / (2.0 * G_MPS2),
+            energy_rate_mps=-vd + V * Vdot / G_MPS2,
+            airspeed_mps=math.sqrt((vn - wn) ** 2 + (ve - we) ** 2 + (vd + wu) ** 2),
+            wind_north_mps=wn, wind_east_mps=we, wind_up_mps=wu, status=status,
+            alpha_air_rad=self.air[0], beta_air_rad=self.air[1],
+        )  # fmt: skip
+
+
+def varying_command(t_s: float) -> Command:
+    return Command(
+        ALPHA + (0.02 if t_s > 1.0 else 0.0), 0.03 if 1.5 < t_s < 2.5 else 0.0, 0.4 if t_s > 0.5 else -0.1
+    )
+
+
+@pytest.mark.parametrize(
+    "options,step_s,initial,duration_s",
+    [
+        # default density hold, inertial command frame, one JSBSim step per step, at height
+        ({}, DT, steady_glide_initial(BEELER, ALPHA, z_m=300.0), 3.0),
+        # ISA, air-relative commands, airspeed hold, two JSBSim steps per step, down to the ground
+        ({"isa": True, "command_frame": "air", "airspeed_hold_mps": 17.0}, 2 * DT,
+         steady_glide_initial(BEELER, ALPHA, z_m=31.0), 60.0),
+    ],
+)  # fmt: skip
+def test_the_step_gives_the_plain_steps_states_to_the_bit(options, step_s, initial, duration_s):
+    """The backend's step, written for speed, against PlainStep: the same states bit for bit, in a wind
+    that varies along the flight, in a glide at height and down to a landing."""
+    backend, plain = make(DriftingBubble(), **options), PlainStep(make(DriftingBubble(), **options), initial)
+    states, _ = fly(backend, varying_command, initial, duration_s, step_s)
+    expected = [plain.state]
+    while len(expected) < len(states):
+        expected.append(plain.step(varying_command((len(expected) - 1) * step_s), step_s))
+    assert states == expected
+    assert len({s.wind_up_mps for s in states}) > len(states) // 2  # the wind did change along the way
+    if initial.z_m < jb.CONTACT_CHECK_M + 5.0:
+        assert states[-1].status is FlightStatus.GROUND_CONTACT
