@@ -78,18 +78,30 @@ class AirRelativeAlpha:
     ``(V - W.e_V, W.n_up)`` rotated by alpha, with ``n_up = sin(mu) e_chi + cos(mu) e_gamma`` (the lift
     direction), so exactly ``alpha_w = alpha + atan2(W.n_up, V - W.e_V)`` (approximate with sideslip).
     Either way the wind's share is that of the state's own attitude, one control period old.
+
+    With ``k_q_s > 0`` the air-relative target is itself damped on the flight-path rate, as in
+    ``GammadotDamping``: ``alpha_0 - k_q gammadot``, clipped to ``alpha_0 +- authority_rad`` (the
+    ``air_relative_damped`` mode, the paper's suggested low-level loop on an airframe that weathercocks).
     """
 
     alpha_0_rad: float
+    k_q_s: float = 0.0
+    authority_rad: float = 0.05
 
     def __post_init__(self) -> None:
         check_finite("alpha_0_rad", self.alpha_0_rad)
+        check_non_negative("alpha_k_q_s", self.k_q_s)
+        check_positive("alpha_authority_rad", self.authority_rad)
 
     def alpha_rad(self, state: AircraftState) -> float:
+        target = self.alpha_0_rad
+        if self.k_q_s:
+            delta, limit = -self.k_q_s * state.gammadot_radps, self.authority_rad
+            target += limit if delta > limit else -limit if delta < -limit else delta
         vane = getattr(state, "alpha_air_rad", math.nan)
         if math.isfinite(vane):
-            return self.alpha_0_rad - (vane - state.alpha_rad)
-        return self.alpha_0_rad - wind_angle_of_attack_rad(state)
+            return target - (vane - state.alpha_rad)
+        return target - wind_angle_of_attack_rad(state)
 
 
 def wind_angle_of_attack_rad(state: AircraftState) -> float:

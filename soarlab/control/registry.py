@@ -29,7 +29,7 @@ from soarlab.control.q_learning import QLearningConfig, QLearningController
 from soarlab.errors import ParameterError, check_finite, check_positive
 from soarlab.units import RAD_PER_DEG
 
-ALPHA_MODES = ("constant", "damped", "air_relative")
+ALPHA_MODES = ("constant", "damped", "air_relative", "air_relative_damped")
 DEFAULT_DAMPING_GAIN_S = 0.2
 DEFAULT_ALPHA_AUTHORITY_RAD = 3.0 * RAD_PER_DEG
 
@@ -97,16 +97,18 @@ def build_alpha_policy(
         alpha_0_rad = airframe.best_glide_alpha_rad()
     else:
         raise ParameterError("alpha_rad: required when no airframe is given (airframe is None)")
-    if mode != "damped":
+    if mode in ("constant", "air_relative"):
         for key, value in (("alpha_damping_gain_s", damping_gain_s), ("alpha_authority_rad", authority_rad)):
             if value is not None and value != 0.0:
-                raise ParameterError(f"{key}: only for alpha_mode 'damped', got {value!r}")
+                raise ParameterError(f"{key}: only for the damped alpha modes, got {value!r}")
         return ConstantAlpha(alpha_0_rad) if mode == "constant" else AirRelativeAlpha(alpha_0_rad)
-    return GammadotDamping(
-        alpha_0_rad,
-        k_q_s=DEFAULT_DAMPING_GAIN_S if damping_gain_s is None else damping_gain_s,
-        authority_rad=DEFAULT_ALPHA_AUTHORITY_RAD if authority_rad is None else authority_rad,
-    )
+    gains = {
+        "k_q_s": DEFAULT_DAMPING_GAIN_S if damping_gain_s is None else damping_gain_s,
+        "authority_rad": DEFAULT_ALPHA_AUTHORITY_RAD if authority_rad is None else authority_rad,
+    }
+    if mode == "damped":
+        return GammadotDamping(alpha_0_rad, **gains)
+    return AirRelativeAlpha(alpha_0_rad, **gains)
 
 
 def _build_qlearning(params: dict[str, Any], *, alpha_policy, rng, control_dt_s) -> Controller:

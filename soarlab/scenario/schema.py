@@ -149,9 +149,10 @@ class AtmosphereConfig(_Model):
 class AlphaConfig(_Model):
     """How alpha is set. ``constant`` holds the commanded alpha, measured from the inertial velocity as in
     Beeler (2003) and the paper; ``damped`` subtracts a gammadot damping term; ``air_relative`` holds the
-    angle to the air-relative velocity, as a statically stable airframe does by weathercocking."""
+    angle to the air-relative velocity, as a statically stable airframe does by weathercocking;
+    ``air_relative_damped`` holds that angle damped on gammadot (the paper's suggested low-level loop)."""
 
-    mode: Literal["constant", "damped", "air_relative"] = "constant"
+    mode: Literal["constant", "damped", "air_relative", "air_relative_damped"] = "constant"
     alpha_deg: float | None = Field(default=None, description="None: the airframe's best-glide alpha.")
     damping_gain_s: float | None = Field(
         default=None,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -139,3 +140,20 @@ def test_finite_difference_reward_matches_the_model_energy_rate():
         midpoint_rate = 0.5 * (previous.energy_rate_mps + state.energy_rate_mps)
         assert learner.log_fields()["reward_mps"] == pytest.approx(midpoint_rate, abs=1e-7)
         assert learner.log_fields()["measured_energy_rate_mps"] == learner.log_fields()["reward_mps"]
+
+
+def test_air_relative_damped_alpha_is_the_damped_target_less_the_wind_share(state_factory):
+    # alpha_0 - k_q gammadot (clipped to the authority), less the vane's wind share alpha_air - alpha.
+    policy = build_alpha_policy_for_test("air_relative_damped", damping_gain_s=0.2, authority_rad=0.05)
+    assert isinstance(policy, AirRelativeAlpha)
+    alpha_0 = AIRFRAME.best_glide_alpha_rad()
+    state = dataclasses.replace(state_factory(0.0), gammadot_radps=0.1, alpha_rad=0.05, alpha_air_rad=0.12)
+    assert policy.alpha_rad(state) == pytest.approx(alpha_0 - 0.2 * 0.1 - (0.12 - 0.05), abs=1e-15)
+    steep = dataclasses.replace(state, gammadot_radps=-1.0)  # -k_q gammadot = +0.2, clipped to +0.05
+    assert policy.alpha_rad(steep) == pytest.approx(alpha_0 + 0.05 - 0.07, abs=1e-15)
+
+
+def build_alpha_policy_for_test(mode: str, **gains):
+    from soarlab.control.registry import build_alpha_policy
+
+    return build_alpha_policy(mode, airframe=AIRFRAME, **gains)
