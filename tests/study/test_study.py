@@ -34,7 +34,28 @@ def test_control_rate_keeps_the_bank_rate_and_horizon_sets_the_discount():
 def test_death_time_is_birth_plus_latency_plus_life():
     s = variant_scenario("thermal_death", {})
     assert death_time_s(s) == pytest.approx(-100.0 + 0.0 + 250.0)
-    assert math.isnan(death_time_s(variant_scenario("young_thermal", {})))  # dies at 605 s > 300 s
+    assert math.isnan(death_time_s(variant_scenario("young_thermal", {})))  # dies at 594 s > 300 s
+
+
+def test_young_thermal_starts_within_100_m_of_a_thermal_out_of_latency():
+    """The issue's young-thermal clause: every roll-out starts within 100 m of the centre, and the
+    thermal has left its latency (t_birth + t_off < 0) but is still young (less than 12 s into a
+    600 s life). The start circle at 25 deg and 16.75 m/s has radius V^2 / (g tan mu) = 61.3 m."""
+    from soarlab.batch import rollout_scenario
+    from soarlab.sim import initial_state
+    from soarlab.units import G_MPS2
+
+    s = variant_scenario("young_thermal", {})
+    (th,) = s.atmosphere.thermals.scripted
+    assert -12.0 < th.t_birth_s + th.t_off_s < 0.0 < th.t_birth_s + th.t_off_s + th.t_life_s - s.duration_s
+    radius_m = s.initial.V_mps**2 / (G_MPS2 * math.tan(math.radians(s.initial.mu_deg)))
+    assert radius_m == pytest.approx(math.hypot(th.x_m, th.y_m), abs=0.5)
+    distances = []
+    for i in range(20):
+        start = initial_state(rollout_scenario(s, i))
+        distances.append(math.hypot(start.x_m - th.x_m, start.y_m - th.y_m))
+    assert max(distances) <= 100.0
+    assert min(distances) >= radius_m - s.initial.random_offset_m
 
 
 def test_condition_metrics_on_a_synthetic_trajectory():
