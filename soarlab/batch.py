@@ -175,6 +175,16 @@ class BatchResult:
     rollout_wall_s: dict[int, float]
 
 
+def default_rollout_fn(scenario: Scenario) -> RolloutFn:
+    """The compiled engine's roll-out (``soarlab.fast``, bit-identical to the reference) when it
+    covers the scenario, else the reference ``run_rollout``."""
+    try:
+        from soarlab import fast
+    except ImportError:
+        return run_rollout
+    return fast.run_rollout if fast.unsupported_reason(scenario) is None else run_rollout
+
+
 def run_batch(
     scenario: Scenario,
     out_dir: str | Path,
@@ -184,21 +194,24 @@ def run_batch(
     fmt: str = "parquet",
     keep_logs: bool = False,
     progress: bool = False,
-    rollout_fn: RolloutFn = run_rollout,
+    rollout_fn: RolloutFn | None = None,
 ) -> BatchResult:
     """Fly roll-outs ``0 .. n_rollouts-1`` of ``scenario`` into ``out_dir`` (resuming what is there)
     and write the batch table.
 
     ``workers`` processes (default ``os.cpu_count()``; 1 flies in this process) share the missing
     roll-outs; the results do not depend on their number. ``rollout_fn`` must be a module-level
-    function (it is pickled to the workers). Raises SoarlabError if ``out_dir`` holds another
-    scenario's batch, and re-raises KeyboardInterrupt after marking the batch incomplete.
+    function (it is pickled to the workers); None picks ``default_rollout_fn(scenario)``. Raises
+    SoarlabError if ``out_dir`` holds another scenario's batch, and re-raises KeyboardInterrupt after
+    marking the batch incomplete.
     """
     from soarlab import runs, sim
     from soarlab.scenario.load import scenario_to_dict
 
     if isinstance(n_rollouts, bool) or not isinstance(n_rollouts, int) or n_rollouts < 1:
         raise ParameterError(f"rollouts: expected a positive integer, got {n_rollouts!r}")
+    if rollout_fn is None:
+        rollout_fn = default_rollout_fn(scenario)
     workers = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ParameterError(f"workers: expected a positive integer, got {workers!r}")

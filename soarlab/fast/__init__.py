@@ -1,0 +1,30 @@
+"""The fast engine: the point-mass loop compiled with numba and flown for K roll-outs in lockstep.
+
+``soarlab.sim`` is the readable reference; this package reproduces it (same seeds, same random draws,
+the same arithmetic in the same order: the logs agree bit for bit, ``tests/fast`` holds them to 1e-9)
+at compiled speed, for ``soarlab batch`` and ``soarlab sweep``. It covers the point mass flown by the
+Q-learner under the arena guard (``unsupported_reason`` says why a scenario is not covered; those fly
+through ``soarlab.sim``).
+
+- ``fly(scenarios, ...) -> list[FastResult]``: one roll-out per scenario, all in lockstep;
+- ``fly_one(scenario, ...) -> FastResult``: one roll-out, raising on a soarlab error as ``sim.run`` does;
+- ``run(scenario, out_dir) -> dict``: ``sim.run`` (the same run directory), returning the summary;
+- ``run_rollout(scenario, index, out_dir) -> dict``: ``soarlab.batch.run_rollout`` (same row).
+
+The first call compiles the kernels (about 30 s); numba caches them next to the sources
+(``soarlab/fast/__pycache__``), so later processes load them in about a second.
+"""
+
+from __future__ import annotations
+
+from soarlab.fast.engine import (
+    DEFAULT_CHUNK_STEPS,
+    FastResult,
+    fly,
+    fly_one,
+    run,
+    run_rollout,
+    unsupported_reason,
+)
+
+__all__ = ["DEFAULT_CHUNK_STEPS", "FastResult", "fly", "fly_one", "run", "run_rollout", "unsupported_reason"]

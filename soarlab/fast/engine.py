@@ -1,0 +1,676 @@
+"""The fast engine's driver: scenarios in, K roll-outs flown in lockstep by the compiled kernels, results out.
+
+Each scenario is first built by the reference (``soarlab.sim.build``): its field, point mass, Q-learner
+and guard are the objects whose constants the kernels read, so nothing is configured twice. Then, per
+roll-out, in Python and with the reference's own code:
+
+- the thermal schedule: every generation of every slot up to the end of the flight, read off
+  ``ThermalField.thermals_at`` (which draws them), as lanes (``kernels`` module docstring);
+- the noise: the field's own noise blocks (``ThermalField.noise_mps`` draws and caches them);
+- the exploration uniforms: ``Generator.random(4096)`` blocks of the learner's stream, drawn as
+  ``QLearningController._uniform`` draws them.
+
+The kernels then fly every roll-out a chunk of control steps at a time (the roll-outs share nothing;
+with ``parallel`` they are spread over the cores), and after each chunk the decimated log of each
+roll-out goes to memory or, row by row, into its run directory exactly as ``soarlab.sim`` writes it.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+
+from soarlab import sim
+from soarlab.aircraft.base import FlightStatus, wrap_angle_rad
+from soarlab.aircraft.point_mass import PointMassGlider
+from soarlab.atmosphere.field import NOISE_BLOCK, Thermal, ThermalField
+from soarlab.atmosphere.lifecycle import life_constants
+from soarlab.control.alpha import AirRelativeAlpha, ConstantAlpha, GammadotDamping
+from soarlab.control.arena import ArenaGuard
+from soarlab.control.q_learning import QLearningController, save_theta
+from soarlab.errors import ParameterError, SoarlabError
+from soarlab.fast import kernels
+from soarlab.fast.layout import (
+    ALPHA_MODES,
+    ERRORS,
+    LANE_COLUMNS,
+    N_COLUMNS,
+    N_FEATURES,
+    PARAMS,
+    READINGS,
+    ROLLOUT,
+    STATUS,
+    THETA_SIZE,
+    TRAJECTORY_COLUMNS,
+)
+from soarlab.scenario.schema import Scenario
+from soarlab.seeding import generator
+from soarlab.units import RAD_PER_DEG
+
+DEFAULT_CHUNK_STEPS: Final = 2048
+"""Control steps per kernel call: long enough to hide Python's per-chunk work, short enough to keep the
+per-chunk buffers (noise rows, uniforms, log rows) small for hundreds of roll-outs."""
+SUMMARY_COLUMNS: Final = (
+    "t_s", "z_m", "energy_height_m", "mu_rad", "beta_rad", "zdot_mps", "wind_up_mps", "guard_active",
+    "reward_mps",
+)  # fmt: skip
+"""The log columns ``soarlab.metrics.summarise`` reads: always kept (72 bytes per logged row), so that a
+roll-out's summary is ``summarise`` of its own decimated log even when the log itself is not kept."""
+_SUMMARY_INDEX: Final = [TRAJECTORY_COLUMNS.index(name) for name in SUMMARY_COLUMNS]
+_LANE_MARGIN_S: Final = 1.0
+"""Thermal lanes reach this far past the flight's end (the last RK4 stages look ahead by one step)."""
+_ALPHA_MODE_OF: Final = {
+    ConstantAlpha: "constant",
+    GammadotDamping: "damped",
+    AirRelativeAlpha: "air_relative",
+}
+
+
+def unsupported_reason(scenario: Scenario) -> str | None:
+    """Why the fast engine cannot fly ``scenario`` (None if it can): it covers the point mass flown by
+    the Q-learner under the arena guard; everything else flies through ``soarlab.sim``."""
+    if scenario.backend != "pointmass":
+        return f"backend {scenario.backend!r} (the fast engine flies the point mass only)"
+    if scenario.controller.type != "qlearning":
+        return f"controller {scenario.controller.type!r} (the fast engine flies the Q-learner only)"
+    return None
+
+
+@dataclass
+class FastResult:
+    """One roll-out's outcome, its summary (the keys of ``sim.run``'s summary.json) and its logs.
+
+    ``error`` is empty, or the message of the soarlab error that ended the flight (where ``sim.run``
+    raises). ``theta_log`` is a DataFrame with columns ``t_s, theta_0, ...`` as ``sim`` logs them;
+    ``trajectory`` (every log column) and ``thermals`` are DataFrames kept only when asked for.
+    ``wall_time_s`` in the summary is the batch's wall time divided by the number of roll-outs.
+    """
+
+    scenario: Scenario
+    status: FlightStatus
+    t_end_s: float
+    control_steps: int
+    error: str
+    summary: dict[str, Any]
+    theta_final: np.ndarray
+    theta_log: Any
+    trajectory: Any = None
+    thermals: Any = None
+
+
+def fly(
+    scenarios: Sequence[Scenario],
+    *,
+    keep_trajectory: bool = False,
+    keep_thermals: bool = False,
+    out_dirs: Sequence[Path] | None = None,
+    parallel: bool | None = None,
+    chunk_steps: int = DEFAULT_CHUNK_STEPS,
+) -> list[FastResult]:
+    """Fly every scenario (one roll-out each, all in lockstep) and return their results in order.
+
+    With ``out_dirs``, roll-out k also writes ``out_dirs[k]`` as ``soarlab.sim.run`` does (manifest,
+    trajectory, thermals, theta, theta_final.json, summary.json; no figures). ``parallel`` (default:
+    when there are several roll-outs) spreads them over the cores. A roll-out stopped by a soarlab
+    error (non-finite Q-values, say) has ``error`` set; the others fly on.
+    """
+    if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, int) or chunk_steps < 1:
+        raise ParameterError(f"chunk_steps: expected an integer >= 1, got {chunk_steps!r}")
+    if out_dirs is not None and len(out_dirs) != len(scenarios):
+        raise ParameterError(
+            f"out_dirs: expected one directory per scenario ({len(scenarios)}), got {len(out_dirs)}"
+        )
+    if not scenarios:
+        return []
+    started = time.perf_counter()
+    rollouts = [
+        _Rollout(
+            scenario,
+            keep_trajectory=keep_trajectory,
+            keep_thermals=keep_thermals,
+            out_dir=None if out_dirs is None else Path(out_dirs[k]),
+        )
+        for k, scenario in enumerate(scenarios)
+    ]
+    batch = _Batch(rollouts, chunk_steps)
+    spread = len(rollouts) > 1 if parallel is None else parallel
+    advance = kernels.advance_parallel if spread else kernels.advance_serial
+    while not batch.all_done():
+        batch.feed()
+        advance(*batch.kernel_arguments())
+        batch.drain()
+    wall_s = (time.perf_counter() - started) / len(rollouts)
+    return [rollout.finish(batch.st[k], batch.theta[k], wall_s) for k, rollout in enumerate(rollouts)]
+
+
+def fly_one(scenario: Scenario, **options: Any) -> FastResult:
+    """Fly one scenario (options as ``fly``); raise as ``sim.run`` does when a soarlab error ends it."""
+    result = fly([scenario], parallel=False, **options)[0]
+    if result.error:
+        raise SoarlabError(f"error: {result.error}")
+    return result
+
+
+def run(scenario: Scenario, out_dir: Path, *, figures: bool | None = None) -> dict[str, Any]:
+    """``soarlab.sim.run`` on the fast engine: write the run directory ``out_dir`` (figures as ``sim.run``
+    decides them: ``figures`` or else the scenario's ``logging.figures``) and return the summary."""
+    result = fly([scenario], out_dirs=[Path(out_dir)], parallel=False)[0]
+    if result.error:
+        raise SoarlabError(f"error: {result.error}")
+    if scenario.logging.figures if figures is None else figures:
+        sim.write_figures(Path(out_dir), sim.build(scenario))
+    return result.summary
+
+
+def run_rollout(scenario: Scenario, index: int, out_dir: Path) -> dict[str, Any]:
+    """``soarlab.batch.run_rollout`` on the fast engine (same signature, run directory and table row):
+    fly roll-out ``index`` of ``scenario`` into ``out_dir``; pass it as ``run_batch(rollout_fn=...)``."""
+    from soarlab.batch import rollout_scenario
+
+    flown = rollout_scenario(scenario, index)
+    result = fly([flown], out_dirs=[Path(out_dir)], parallel=False)[0]
+    if result.error:
+        raise SoarlabError(f"error: {result.error}")
+    row: dict[str, Any] = {"rollout": int(index), "seed": flown.seed}
+    row.update((k, v) for k, v in result.summary.items() if k not in ("wall_time_s", "steps_per_s"))
+    row["theta_norm_final"] = float(np.linalg.norm(result.theta_final))
+    return row
+
+
+@functools.cache
+def _cbrt_port_exact() -> bool:
+    """Whether ``kernels._cbrt``'s port of glibc's cube root equals this C library's ``cbrt`` (which
+    ``math.cbrt`` calls), on a sample of height ratios and of numbers far beyond; where it does not,
+    the kernels call the library."""
+    rng = np.random.default_rng(0)
+    sample = np.concatenate([rng.uniform(0.0, 1.0, 4000), 10.0 ** rng.uniform(-300.0, 300.0, 4000)])
+    expected = np.array([math.cbrt(value) for value in sample.tolist()])
+    return bool(np.array_equal(kernels.cbrt_many(sample, True), expected))
+
+
+_BLAS_SYMBOLS: Final = (
+    ("scipy_cblas_dgemv64_", "scipy_cblas_ddot64_"),
+    ("cblas_dgemv64_", "cblas_ddot64_"),
+)
+"""ILP64 CBLAS entry points, as numpy's wheels (scipy-openblas) and ILP64 builds export them."""
+
+
+@functools.cache
+def _numpy_blas() -> tuple[int, int]:
+    """The addresses of ``cblas_dgemv`` and ``cblas_ddot`` in the BLAS numpy itself calls, for the
+    kernels' Q-values and theta norm (``kernels._q_values``), or ``(0, 0)`` if none is found whose
+    results equal ``np.dot``'s bit for bit (the kernels then sum left to right).
+
+    numpy loaded its BLAS into this process; the candidates are the mapped libraries named like one.
+    """
+    import ctypes
+
+    try:
+        maps = Path("/proc/self/maps").read_text()
+    except OSError:
+        return 0, 0
+    paths = sorted(
+        {
+            line.split()[-1]
+            for line in maps.splitlines()
+            if line.split()[-1].startswith("/") and "blas" in line.split()[-1].rsplit("/", 1)[-1].lower()
+        }
+    )
+    for path in paths:
+        try:
+            library = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for gemv_name, dot_name in _BLAS_SYMBOLS:
+            if hasattr(library, gemv_name) and hasattr(library, dot_name):
+                gemv = ctypes.cast(getattr(library, gemv_name), ctypes.c_void_p).value
+                dot = ctypes.cast(getattr(library, dot_name), ctypes.c_void_p).value
+                if _blas_agrees_with_numpy(gemv, dot):
+                    _BLAS_LIBRARIES.append(library)
+                    return gemv, dot
+    return 0, 0
+
+
+_BLAS_LIBRARIES: list[Any] = []
+"""The libraries whose functions the kernels call (kept referenced)."""
+
+
+def _blas_agrees_with_numpy(gemv: int, dot: int) -> bool:
+    rng = np.random.default_rng(1)
+    matrices = rng.standard_normal((64, 9, 15))
+    matrices[:, 8] = matrices[:, 5]  # identical rows (an action blocked by a limit) must tie as numpy's do
+    vector = rng.standard_normal(15)
+    expected = np.array([np.dot(matrix, vector) for matrix in matrices])
+    norms = np.array([np.linalg.norm(matrix.ravel()) for matrix in matrices])
+    flat = matrices.reshape(64, -1)
+    return bool(
+        np.array_equal(kernels.gemv_many(gemv, matrices, vector), expected)
+        and np.array_equal(np.sqrt(kernels.self_dot_many(dot, flat)), norms)
+    )
+
+
+# ---------------------------------------------------------------------------------------------------
+# One roll-out: the reference objects, its random streams and where its log goes.
+
+
+class _Rollout:
+    def __init__(
+        self, scenario: Scenario, *, keep_trajectory: bool, keep_thermals: bool, out_dir: Path | None
+    ) -> None:
+        reason = unsupported_reason(scenario)
+        if reason is not None:
+            raise ParameterError(f"fast engine: cannot fly scenario {scenario.id!r}: {reason}")
+        self.scenario = scenario
+        self.flight = sim.build(scenario)
+        self.field: ThermalField = self.flight.field
+        self.learner: QLearningController = self.flight.learner
+        self.recorder = sim._Recorder(self.flight, None)
+        columns = sim.STATE_COLUMNS + sim.COMMAND_COLUMNS + self.recorder.controller_keys
+        if columns != TRAJECTORY_COLUMNS:
+            raise SoarlabError(
+                f"fast engine: the reference log columns {columns} differ from the kernels' "
+                f"{TRAJECTORY_COLUMNS}; soarlab/fast needs updating"
+            )
+        self.theta_size = int(self.learner.theta.size)
+        self.params = _params(self)
+        self.lanes = _lane_table(_lanes(self.field, scenario.duration_s + _LANE_MARGIN_S))
+        controller = scenario.controller
+        # sim.build's exploration stream: a fresh Generator of the same seed and purpose.
+        self.exploration = generator(
+            scenario.seed if controller.seed is None else controller.seed, "exploration"
+        )
+        self.uniforms = np.empty(0)
+        self.noise_blocks: dict[int, np.ndarray] = {}
+        self.summary_rows: list[np.ndarray] = []
+        self.trajectory: list[np.ndarray] | None = [] if keep_trajectory else None
+        self.theta_rows: list[np.ndarray] = []
+        self.thermal_rows: list[tuple[float, ...]] | None = [] if keep_thermals else None
+        self.out_dir = out_dir
+        self.writers = None if out_dir is None else _open_run_dir(self, out_dir)
+
+    # -- inputs of a chunk -----------------------------------------------------------------------------
+
+    def uniforms_for(self, n_steps: int) -> np.ndarray:
+        """At least the next ``2 n_steps + 2`` uniforms of the exploration stream (a reset and
+        ``n_steps`` decisions, each drawing at most two), drawn in ``_uniform``'s blocks of 4096."""
+        blocks = [self.uniforms]
+        have = len(self.uniforms)
+        while have < 2 * n_steps + 2:
+            blocks.append(self.exploration.random(4096))
+            have += 4096
+        if len(blocks) > 1:
+            self.uniforms = np.concatenate(blocks)
+        return self.uniforms
+
+    def consumed(self, n_used: int) -> None:
+        self.uniforms = self.uniforms[n_used:]
+
+    def noise_rows(self, k_lo: int, out: np.ndarray) -> None:
+        """The field's noise of intervals ``k_lo, k_lo + 1, ...`` into the rows of ``out``."""
+        filled = 0
+        while filled < len(out):
+            block, row = divmod(k_lo + filled, NOISE_BLOCK)
+            values = self._noise_block(block)
+            take = min(NOISE_BLOCK - row, len(out) - filled)
+            out[filled : filled + take] = values[row : row + take]
+            filled += take
+
+    def _noise_block(self, block: int) -> np.ndarray:
+        values = self.noise_blocks.get(block)
+        if values is None:
+            # noise_mps draws the block with the field's own seeding and keeps it in its cache.
+            self.field.noise_mps((block * NOISE_BLOCK + NOISE_BLOCK // 2) * self.field.noise_dt_s)
+            values = self.field._noise_blocks[block]
+            self.noise_blocks = {b: v for b, v in self.noise_blocks.items() if b == block - 1}
+            self.noise_blocks[block] = values
+        return values
+
+    # -- outputs of a chunk ----------------------------------------------------------------------------
+
+    def take_log(self, traj: np.ndarray, theta_rows: np.ndarray, thermal_times: np.ndarray) -> None:
+        """One chunk's log: trajectory rows, theta rows, and the ``(t, z)`` of the thermal-log steps."""
+        self.summary_rows.append(traj[:, _SUMMARY_INDEX].copy())
+        if self.trajectory is not None:
+            self.trajectory.append(traj.copy())
+        theta_rows = theta_rows[:, : 1 + self.theta_size].copy()
+        self.theta_rows.append(theta_rows)
+        if self.thermal_rows is None and self.writers is None:
+            return
+        records = [
+            record
+            for t_s, z_m in thermal_times.tolist()
+            for record in self.field.thermal_records(t_s, z_m=z_m)
+        ]
+        if self.thermal_rows is not None:
+            self.thermal_rows.extend(records)
+        if self.writers is not None:
+            for row in traj:
+                self.writers["trajectory"].append(row)
+            for record in records:
+                self.writers["thermals"].append(record)
+            for row in theta_rows:
+                self.writers["theta"].append(row)
+
+    def finish(self, s: np.void, theta: np.ndarray, wall_s: float) -> FastResult:
+        import pandas as pd
+
+        from soarlab.metrics import summarise
+
+        status = STATUS[int(s["status"])]
+        error = ERRORS[int(s["error"])]
+        steps = int(s["step"])
+        t_end = float(s["t_s"])
+        theta_final = theta[: self.theta_size].reshape(self.learner.theta.shape).copy()
+        theta_log = pd.DataFrame(
+            _stack(self.theta_rows, 1 + self.theta_size),
+            columns=["t_s", *(f"theta_{i}" for i in range(self.theta_size))],
+        )
+        logged = pd.DataFrame(_stack(self.summary_rows, len(SUMMARY_COLUMNS)), columns=SUMMARY_COLUMNS)
+        summary = {
+            "flight_status": status.value,
+            "t_end_s": t_end,
+            "control_steps": steps,
+            "wall_time_s": wall_s,
+            "steps_per_s": steps / wall_s if wall_s > 0 else math.nan,
+            **summarise(logged),
+        }
+        if self.writers is not None:
+            _close_run_dir(self, summary, theta_final, status, error)
+        return FastResult(
+            scenario=self.scenario,
+            status=status,
+            t_end_s=t_end,
+            control_steps=steps,
+            error=error,
+            summary=summary,
+            theta_final=theta_final,
+            theta_log=theta_log,
+            trajectory=None
+            if self.trajectory is None
+            else pd.DataFrame(_stack(self.trajectory, N_COLUMNS), columns=TRAJECTORY_COLUMNS),
+            thermals=None
+            if self.thermal_rows is None
+            else pd.DataFrame(self.thermal_rows, columns=sim.THERMAL_COLUMNS),
+        )
+
+
+def _stack(chunks: list[np.ndarray], width: int) -> np.ndarray:
+    return np.concatenate(chunks) if chunks else np.empty((0, width))
+
+
+def _params(rollout: _Rollout) -> np.ndarray:
+    """The roll-out's ``layout.PARAMS`` record, read off the reference objects ``sim.build`` made."""
+    flight, scenario, learner = rollout.flight, rollout.scenario, rollout.learner
+    aircraft, guard, wind = flight.aircraft, flight.controller, rollout.field
+    if not isinstance(aircraft, PointMassGlider) or not isinstance(guard, ArenaGuard):
+        raise ParameterError("fast engine: expected a PointMassGlider flown under an ArenaGuard")
+    if aircraft.integrator not in ("rk4", "euler"):
+        raise ParameterError(f"fast engine: integrator {aircraft.integrator!r} is not transcribed")
+    policy = learner.alpha_policy
+    if type(policy) not in _ALPHA_MODE_OF:
+        raise ParameterError(f"fast engine: alpha policy {type(policy).__name__} is not transcribed")
+    af, config, timing, initial = aircraft.airframe, learner.config, scenario.timing, flight.initial
+    noise = scenario.atmosphere.noise
+    gains = config.scales().gains()
+    alpha0 = af.best_glide_alpha_rad() if initial.alpha_rad is None else initial.alpha_rad
+    values = {
+        "mass_kg": af.mass_kg,
+        "wing_area_m2": af.wing_area_m2,
+        "CLalpha_per_rad": af.CLalpha_per_rad,
+        "alpha0_rad": af.alpha0_rad,
+        "CCbeta_per_rad": af.CCbeta_per_rad,
+        "CD0": af.CD0,
+        "CdL": af.CdL,
+        "CLmin": af.CLmin,
+        "induced_k": af.induced_k,
+        "S_over_SV": af.wing_area_m2 / af.vertical_tail_area_m2,
+        "alpha_min_rad": af.alpha_min_rad,
+        "alpha_max_rad": af.alpha_max_rad,
+        "rho_kgpm3": aircraft.rho_kgpm3,
+        "isa": int(aircraft.isa),
+        "rk4": int(aircraft.integrator == "rk4"),
+        "pow_two": 2.0,
+        "cbrt_port": int(_cbrt_port_exact()),
+        "physics_dt_s": timing.control_dt_s / timing.physics_substeps,
+        "substeps": timing.physics_substeps,
+        "n_steps": round(scenario.duration_s / timing.control_dt_s),
+        "log_every": rollout.recorder.every,
+        "thermal_every": rollout.recorder.thermal_every,
+        "theta_every": rollout.recorder.theta_every,
+        "area_m2": wind.area_m2,
+        "ambient_north_mps": wind.ambient_wind_mps[0],
+        "ambient_east_mps": wind.ambient_wind_mps[1],
+        "ambient_up_mps": wind.ambient_wind_mps[2],
+        "has_noise": int(noise.horizontal_std_mps > 0.0 or noise.vertical_std_mps > 0.0),
+        "inv_noise_dt": 1.0 / wind.noise_dt_s,
+        "epsilon": config.epsilon,
+        "learning_rate": config.learning_rate,
+        "discount": config.discount,
+        "dmu_rad": config.dmu_deg * RAD_PER_DEG,
+        "dbeta_rad": config.dbeta_deg * RAD_PER_DEG,
+        "mu_max_rad": config.mu_max_deg * RAD_PER_DEG,
+        "beta_max_rad": config.beta_max_deg * RAD_PER_DEG,
+        "gain_zdot": gains[0],
+        "gain_gammadot": gains[1],
+        "gain_mu": gains[2],
+        "gain_beta": gains[3],
+        "reward_scale": config.reward_scale,
+        "reward_baseline_mps": config.reward_baseline_mps,
+        "reading": READINGS.index(learner.reading),
+        "n_actions": learner.n_actions,
+        "blas_dgemv": _numpy_blas()[0],
+        "blas_ddot": _numpy_blas()[1],
+        "alpha_mode": ALPHA_MODES.index(_ALPHA_MODE_OF[type(policy)]),
+        "alpha_0_rad": policy.alpha_0_rad,
+        "alpha_k_q_s": getattr(policy, "k_q_s", 0.0),
+        "alpha_authority_rad": getattr(policy, "authority_rad", 0.0),
+        "guard_enabled": int(guard.enabled),
+        "arena_radius_m": guard.radius_m,
+        "centre_x_m": guard.centre_x_m,
+        "centre_y_m": guard.centre_y_m,
+        "enter_radius_m": guard.radius_m - guard.hysteresis_m,
+        "guard_bank_rad": guard.bank_rad,
+        "heading_tolerance_rad": guard.tolerance_rad,
+        "max_bank_step_rad": guard._max_step_rad,  # bank_rate * control_dt, not kept elsewhere
+        "init_x_m": initial.x_m,
+        "init_y_m": initial.y_m,
+        "init_z_m": initial.z_m,
+        "init_V_mps": initial.V_mps,
+        "init_gamma_rad": initial.gamma_rad,
+        "init_chi_rad": wrap_angle_rad(float(initial.heading_rad)),
+        "init_alpha_rad": alpha0,
+        "init_beta_rad": initial.beta_rad,
+        "init_mu_rad": initial.mu_rad,
+    }
+    record = np.zeros((), dtype=PARAMS)
+    for name, value in values.items():
+        record[name] = value
+    return record
+
+
+def _lanes(field: ThermalField, t_end_s: float) -> list[list[Thermal]]:
+    """The field's thermals up to ``t_end_s``, lane by lane in its window order: each scripted thermal,
+    then each random slot's generations.
+
+    The generations are read off ``thermals_at`` (which draws them from their own seeds): from ``t = 0``
+    on, each slot's next generation is the one present at its predecessor's death.
+    """
+    lanes: list[list[Thermal]] = [[thermal] for thermal in field.scripted]
+    slots: list[list[Thermal]] = [[] for _ in range(field.n_thermals)]
+    t = 0.0
+    while field.n_thermals:
+        snapshot = field.thermals_at(t)
+        deaths = []
+        for thermal, slot in zip(snapshot.thermals, snapshot.slot.tolist(), strict=True):
+            if slot >= 0:
+                if not slots[slot] or slots[slot][-1] is not thermal:
+                    slots[slot].append(thermal)
+                deaths.append(thermal.t_death_s)
+        t = min(deaths)
+        if t > t_end_s:
+            break
+    return lanes + slots
+
+
+def _lane_table(lanes: list[list[Thermal]]) -> np.ndarray:
+    """Lanes as an array (lanes, generations + 1, ``layout.LANE_COLUMNS``): ``field._Window``'s
+    per-thermal constants by the same numpy expressions, then birth and death. The extra generation,
+    never born (birth and death at +inf), ends every lane (``kernels._vertical_mps``)."""
+    thermals = [thermal for lane in lanes for thermal in lane]
+    table = np.full((len(lanes), max([len(lane) for lane in lanes] + [0]) + 1, len(LANE_COLUMNS)), np.inf)
+    if not thermals:
+        return table
+
+    def column(name: str) -> np.ndarray:
+        return np.array([getattr(th, name) for th in thermals], dtype=float)
+
+    vx, vy, t_birth, zi, t_life = (column(n) for n in ("vx_mps", "vy_mps", "t_birth_s", "zi_m", "t_life_s"))
+    half_life, d, rate = life_constants(t_life, column("xi"))
+    columns = {
+        "xa": column("x0_m") - vx * t_birth,
+        "ya": column("y0_m") - vy * t_birth,
+        "vx": vx,
+        "vy": vy,
+        "w_star": column("w_star_mps"),
+        "zi": zi,
+        "inv_zi": 1.0 / zi,
+        "t_mid": t_birth + column("t_off_s") + 0.5 * t_life,
+        "half_life": half_life,
+        "d": d,
+        "rate": rate,
+        "t_birth": t_birth,
+        "t_death": np.array([th.t_death_s for th in thermals]),
+    }
+    rows = np.stack([columns[name] for name in LANE_COLUMNS], axis=-1)
+    lane_of = np.repeat(np.arange(len(lanes)), [len(lane) for lane in lanes])
+    generation = np.concatenate([np.arange(len(lane)) for lane in lanes if lane])
+    table[lane_of, generation] = rows
+    return table
+
+
+# ---------------------------------------------------------------------------------------------------
+# The batch: the arrays the kernels work on, one row per roll-out.
+
+
+class _Batch:
+    def __init__(self, rollouts: list[_Rollout], chunk_steps: int) -> None:
+        self.rollouts = rollouts
+        self.chunk_steps = chunk_steps
+        K = len(rollouts)
+        self.params = np.array([r.params for r in rollouts], dtype=PARAMS)
+        p = self.params
+        self.st = np.zeros(K, dtype=ROLLOUT)
+        self.theta = np.zeros((K, THETA_SIZE))
+        for k, r in enumerate(rollouts):
+            self.theta[k, : r.theta_size] = r.learner.theta.ravel()
+        self.phi_prev = np.zeros((K, N_FEATURES))
+        shape = np.max([r.lanes.shape for r in rollouts], axis=0)
+        self.lanes = np.full((K, *shape), np.inf)
+        for k, r in enumerate(rollouts):
+            self.lanes[k, : r.lanes.shape[0], : r.lanes.shape[1]] = r.lanes
+        self.gen = np.zeros((K, shape[0]), dtype=np.int64)
+        # Noise intervals one chunk can reach, from two before its start to two after its last stage.
+        noisy = p["has_noise"] == 1
+        intervals = p["inv_noise_dt"] * p["physics_dt_s"] * p["substeps"] * (chunk_steps + 1)
+        self.noise = np.zeros((K, math.ceil(float(np.max(intervals[noisy]))) + 5 if noisy.any() else 1, 3))
+        self.noise_k0 = np.zeros(K, dtype=np.int64)
+        self.uniforms = np.zeros((K, 2 * chunk_steps + 2 + 4096))
+        rows = chunk_steps + 2
+        self.traj = np.zeros((K, rows // int(np.min(p["log_every"])) + 3, N_COLUMNS))
+        self.theta_log = np.zeros((K, rows // int(np.min(p["theta_every"])) + 3, 1 + THETA_SIZE))
+        self.therm = np.zeros((K, rows // int(np.min(p["thermal_every"])) + 3, 2))
+        self.traj_n = np.zeros(K, dtype=np.int64)
+        self.theta_n = np.zeros(K, dtype=np.int64)
+        self.therm_n = np.zeros(K, dtype=np.int64)
+        self.acting = np.full((K, shape[0], 9), np.nan)  # kernels._vertical_mps: NaN, no instant yet
+        self.F = np.zeros((K, 9, N_FEATURES))
+        self.q = np.zeros((K, 9))
+        self.eff = np.zeros((K, 6))
+        self.flying = np.zeros(K, dtype=bool)
+
+    def all_done(self) -> bool:
+        return bool(np.all(self.st["done"]))
+
+    def feed(self) -> None:
+        """Noise rows and exploration uniforms for the next chunk of every roll-out still flying."""
+        self.flying = self.st["done"] == 0
+        for k in np.flatnonzero(self.flying):
+            r, s, p = self.rollouts[k], self.st[k], self.params[k]
+            if p["has_noise"]:
+                self.noise_k0[k] = max(math.floor(float(s["t_s"]) * float(p["inv_noise_dt"])) - 2, 0)
+                r.noise_rows(int(self.noise_k0[k]), self.noise[k])
+            values = r.uniforms_for(self.chunk_steps)
+            self.uniforms[k, : len(values)] = values
+            s["u_next"] = 0
+            s["u_len"] = len(values)
+        self.traj_n[:] = 0
+        self.theta_n[:] = 0
+        self.therm_n[:] = 0
+
+    def kernel_arguments(self) -> tuple:
+        return (
+            self.params, self.st, self.theta, self.phi_prev, self.lanes, self.gen, self.noise,
+            self.noise_k0, self.uniforms, self.chunk_steps, self.traj, self.traj_n, self.theta_log,
+            self.theta_n, self.therm, self.therm_n, self.acting, self.F, self.q, self.eff,
+        )  # fmt: skip
+
+    def drain(self) -> None:
+        for k in np.flatnonzero(self.flying):
+            r = self.rollouts[k]
+            r.consumed(int(self.st[k]["u_next"]))
+            r.take_log(
+                self.traj[k, : self.traj_n[k]],
+                self.theta_log[k, : self.theta_n[k]],
+                self.therm[k, : self.therm_n[k]],
+            )
+
+
+# ---------------------------------------------------------------------------------------------------
+# Run directories, as soarlab.sim.run writes them.
+
+
+def _open_run_dir(rollout: _Rollout, out_dir: Path) -> dict[str, Any]:
+    from soarlab import runs
+    from soarlab.scenario.load import scenario_to_dict
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rollout.resolved = scenario_to_dict(rollout.scenario)
+    runs.atomic_write_json(
+        out_dir / runs.MANIFEST, runs.manifest(rollout.resolved, status="incomplete", reason="running")
+    )
+    fmt = rollout.scenario.logging.format
+    theta_columns = ("t_s", *(f"theta_{i}" for i in range(rollout.theta_size)))
+    return {
+        "trajectory": runs.TableWriter(out_dir / "trajectory", TRAJECTORY_COLUMNS, fmt),
+        "thermals": runs.TableWriter(out_dir / "thermals", sim.THERMAL_COLUMNS, fmt),
+        "theta": runs.TableWriter(out_dir / "theta", theta_columns, fmt),
+    }
+
+
+def _close_run_dir(
+    rollout: _Rollout, summary: dict[str, Any], theta: np.ndarray, status: FlightStatus, error: str
+) -> None:
+    from soarlab import runs
+
+    out_dir, learner = rollout.out_dir, rollout.learner
+    tables = {name: writer.close().name for name, writer in rollout.writers.items()}
+    save_theta(out_dir / "theta_final.json", theta, reading=learner.reading, scales=learner.config.scales())
+    runs.atomic_write_json(out_dir / runs.SUMMARY, summary)
+    runs.atomic_write_json(
+        out_dir / runs.MANIFEST,
+        runs.manifest(
+            rollout.resolved,
+            status="incomplete" if error else "complete",
+            reason=f"error: {error}" if error else "",
+            flight_status=status.value,
+            tables=tables,
+            engine="soarlab.fast",
+        ),
+    )

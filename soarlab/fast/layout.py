@@ -1,0 +1,206 @@
+"""The memory layout shared by the compiled kernels (``kernels.py``) and their driver (``engine.py``).
+
+One roll-out is one record of ``PARAMS`` (constants, set once) and one record of ``ROLLOUT`` (everything
+that changes while it flies); K roll-outs are arrays of K records. Field names follow the reference
+objects they mirror (``BeelerAirframe``, ``ThermalField``, ``QLearningController``, ``ArenaGuard``).
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+import numpy as np
+
+from soarlab.aircraft.base import FlightStatus
+
+_F = np.float64
+_I = np.int64
+
+PARAMS: Final = np.dtype(
+    [
+        # Point mass: soarlab.aircraft.point_mass._coefficients, in its order, then the flight limits.
+        ("mass_kg", _F),
+        ("wing_area_m2", _F),
+        ("CLalpha_per_rad", _F),
+        ("alpha0_rad", _F),
+        ("CCbeta_per_rad", _F),
+        ("CD0", _F),
+        ("CdL", _F),
+        ("CLmin", _F),
+        ("induced_k", _F),
+        ("S_over_SV", _F),
+        ("alpha_min_rad", _F),
+        ("alpha_max_rad", _F),
+        ("rho_kgpm3", _F),
+        ("isa", _I),
+        ("rk4", _I),
+        ("pow_two", _F),
+        ("cbrt_port", _I),
+        # Timing and logging.
+        ("physics_dt_s", _F),
+        ("substeps", _I),
+        ("n_steps", _I),
+        ("log_every", _I),
+        ("thermal_every", _I),
+        ("theta_every", _I),
+        # Thermal field (the thermals themselves are in the lane arrays).
+        ("area_m2", _F),
+        ("ambient_north_mps", _F),
+        ("ambient_east_mps", _F),
+        ("ambient_up_mps", _F),
+        ("has_noise", _I),
+        ("inv_noise_dt", _F),
+        # Q-learner (QLearningConfig, angles in radians, observation gains ln(99) / (2 s)).
+        ("epsilon", _F),
+        ("learning_rate", _F),
+        ("discount", _F),
+        ("dmu_rad", _F),
+        ("dbeta_rad", _F),
+        ("mu_max_rad", _F),
+        ("beta_max_rad", _F),
+        ("gain_zdot", _F),
+        ("gain_gammadot", _F),
+        ("gain_mu", _F),
+        ("gain_beta", _F),
+        ("reward_scale", _F),
+        ("reward_baseline_mps", _F),
+        ("reading", _I),
+        ("n_actions", _I),
+        ("blas_dgemv", _I),
+        ("blas_ddot", _I),
+        # Alpha policy.
+        ("alpha_mode", _I),
+        ("alpha_0_rad", _F),
+        ("alpha_k_q_s", _F),
+        ("alpha_authority_rad", _F),
+        # Arena guard.
+        ("guard_enabled", _I),
+        ("arena_radius_m", _F),
+        ("centre_x_m", _F),
+        ("centre_y_m", _F),
+        ("enter_radius_m", _F),
+        ("guard_bank_rad", _F),
+        ("heading_tolerance_rad", _F),
+        ("max_bank_step_rad", _F),
+        # Initial state (chi already wrapped, alpha resolved).
+        ("init_x_m", _F),
+        ("init_y_m", _F),
+        ("init_z_m", _F),
+        ("init_V_mps", _F),
+        ("init_gamma_rad", _F),
+        ("init_chi_rad", _F),
+        ("init_alpha_rad", _F),
+        ("init_beta_rad", _F),
+        ("init_mu_rad", _F),
+    ]
+)
+"""``pow_two`` is 2.0, read at run time: Python's ``x ** 2`` calls the C library's ``pow``, which differs
+from ``x * x`` in the last bit for about one argument in a thousand, and the compiler would turn a
+literal ``x ** 2.0`` into ``x * x``."""
+
+STATE_FIELDS: Final = (
+    "t_s", "x_m", "y_m", "z_m", "V_mps", "gamma_rad", "chi_rad", "alpha_rad", "beta_rad", "mu_rad",
+    "zdot_mps", "gammadot_radps", "energy_height_m", "energy_rate_mps", "airspeed_mps", "wind_north_mps",
+    "wind_east_mps", "wind_up_mps", "alpha_air_rad", "beta_air_rad",
+)  # fmt: skip
+"""``AircraftState``'s fields without ``status``: the first log columns (``soarlab.sim.STATE_COLUMNS``)."""
+
+ROLLOUT: Final = np.dtype(
+    [(name, _F) for name in STATE_FIELDS]
+    + [
+        ("status", _I),
+        # The point mass's cached derivative at the current state and the angles it was taken with.
+        ("k_valid", _I),
+        ("k_alpha_rad", _F),
+        ("k_beta_rad", _F),
+        ("k_mu_rad", _F),
+        ("k0", _F),
+        ("k1", _F),
+        ("k2", _F),
+        ("k3", _F),
+        ("k4", _F),
+        ("k5", _F),
+        # The command the next physics step holds.
+        ("cmd_alpha_rad", _F),
+        ("cmd_beta_rad", _F),
+        ("cmd_mu_rad", _F),
+        # Loop bookkeeping.
+        ("step", _I),
+        ("started", _I),
+        ("done", _I),
+        ("error", _I),
+        # Q-learner.
+        ("mu_cmd_rad", _F),
+        ("beta_cmd_rad", _F),
+        ("alpha_cmd_rad", _F),
+        ("q_prev", _F),
+        ("E_prev_m", _F),
+        ("t_prev_s", _F),
+        ("reward_mps", _F),
+        ("measured_energy_rate_mps", _F),
+        ("td_error", _F),
+        ("pending", _I),
+        ("resync", _I),
+        ("a_prev", _I),
+        ("exploratory", _I),
+        ("action", _I),
+        ("updated", _I),
+        # Arena guard.
+        ("guard_active", _I),
+        ("turn_sign", _I),
+        ("guard_mu_cmd_rad", _F),
+        ("arena_distance_m", _F),
+        # Exploration uniforms: next index and fill of the roll-out's row of the uniform buffer.
+        ("u_next", _I),
+        ("u_len", _I),
+    ]
+)
+
+STATUS: Final = (
+    FlightStatus.FLYING,
+    FlightStatus.GROUND_CONTACT,
+    FlightStatus.STALL,
+    FlightStatus.ZERO_SPEED,
+    FlightStatus.NON_FINITE,
+    FlightStatus.LOSS_OF_CONTROL,
+)
+"""Status code -> FlightStatus (the kernels use the codes)."""
+FLYING, GROUND_CONTACT, STALL, ZERO_SPEED, NON_FINITE, LOSS_OF_CONTROL = range(6)
+
+ERRORS: Final = (
+    "",
+    "Q-learning: non-finite Q-values (diverged theta or bad state)",
+    "command: expected finite alpha_rad, beta_rad, mu_rad",
+    "fast engine: exploration uniforms exhausted within a chunk (internal error)",
+    "fast engine: noise interval outside the chunk's noise rows (internal error)",
+    "pointmass: non-finite wind or rates at the initial state; check the wind field at the start position",
+)
+"""Error code -> message; codes 1, 2 and 5 are the reference's own errors (it raises them)."""
+NO_ERROR, ERR_Q_NONFINITE, ERR_COMMAND, ERR_UNIFORMS, ERR_NOISE, ERR_INITIAL = range(6)
+
+READINGS: Final = ("post_action", "per_action", "increment")
+ALPHA_MODES: Final = ("constant", "damped", "air_relative")
+
+LANE_COLUMNS: Final = (
+    "xa", "ya", "vx", "vy", "w_star", "zi", "inv_zi", "t_mid", "half_life", "d", "rate", "t_birth", "t_death",
+)  # fmt: skip
+"""One thermal generation: ``field._Window``'s per-thermal constants, then when it is present."""
+XA, YA, VX, VY, WSTAR, ZI, INV_ZI, TMID, HALF_LIFE, D, RATE, T_BIRTH, T_DEATH = range(len(LANE_COLUMNS))
+
+CONTROLLER_COLUMNS: Final = (
+    "reward_mps", "measured_energy_rate_mps", "td_error", "updated", "theta_norm", "exploratory", "action",
+    "mu_cmd_rad", "beta_cmd_rad", "alpha_cmd_rad", "guard_active", "arena_distance_m",
+)  # fmt: skip
+"""``ArenaGuard(QLearningController).log_fields()`` keys, in order."""
+TRAJECTORY_COLUMNS: Final = (
+    *STATE_FIELDS,
+    "cmd_alpha_rad",
+    "cmd_beta_rad",
+    "cmd_mu_rad",
+    *CONTROLLER_COLUMNS,
+)
+N_COLUMNS: Final = len(TRAJECTORY_COLUMNS)
+N_FEATURES: Final = 15
+MAX_ACTIONS: Final = 9
+THETA_SIZE: Final = MAX_ACTIONS * N_FEATURES
+"""theta rows hold 135 values; readings with one theta of 15 use the first 15."""

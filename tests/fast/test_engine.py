@@ -1,0 +1,111 @@
+"""The fast engine's driver: lockstep batches, chunking, run directories, batch rows, refusals, lanes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from soarlab import batch, fast, runs, sim
+from soarlab.errors import ParameterError
+from soarlab.fast import engine
+from soarlab.fast.layout import LANE_COLUMNS, T_BIRTH, T_DEATH, VX, XA, YA
+
+
+def _frames_equal(a: pd.DataFrame, b: pd.DataFrame) -> None:
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_roll_outs_in_lockstep_are_the_roll_outs_alone(lab):
+    scenarios = [lab.scenario("long_flight", "duration_s=1.5", seed=seed) for seed in (11, 12, 13)]
+    together = fast.fly(scenarios, keep_trajectory=True, parallel=True)
+    serial = fast.fly(scenarios, keep_trajectory=True, parallel=False)
+    for flown, a, b in zip(scenarios, together, serial, strict=True):
+        alone = fast.fly_one(flown, keep_trajectory=True)
+        _frames_equal(alone.trajectory, a.trajectory)
+        _frames_equal(alone.trajectory, b.trajectory)
+        _frames_equal(alone.theta_log, a.theta_log)
+    assert not together[0].trajectory["wind_up_mps"].equals(together[1].trajectory["wind_up_mps"])
+
+
+def test_the_chunk_length_changes_nothing(lab):
+    # 7 steps per chunk: noise rows, uniforms and log rows cross many chunk boundaries.
+    flown = lab.scenario("thermal_birth", "duration_s=0.5", "controller.params.epsilon=0.5")
+    short = fast.fly_one(flown, keep_trajectory=True, keep_thermals=True, chunk_steps=7)
+    usual = fast.fly_one(flown, keep_trajectory=True, keep_thermals=True)
+    _frames_equal(usual.trajectory, short.trajectory)
+    _frames_equal(usual.theta_log, short.theta_log)
+    _frames_equal(usual.thermals, short.thermals)
+
+
+def test_a_fast_run_directory_is_a_reference_run_directory(lab, tmp_path):
+    flown = lab.scenario("thermal_birth", "duration_s=2", "logging.theta_rate_hz=20")
+    ref, new = tmp_path / "ref", tmp_path / "fast"
+    ref.mkdir()
+    summary = fast.run(flown, new, figures=False)
+    sim.run(flown, ref, progress=False, figures=False)
+    for table in ("trajectory", "thermals", "theta"):
+        expected, actual = runs.read_table(ref, table), runs.read_table(new, table)
+        assert max(lab.deviations(expected, actual).values()) <= lab.TOLERANCE, table
+    _frames_equal(runs.read_table(ref, "thermals"), runs.read_table(new, "thermals"))
+    lab.assert_same_summary(runs.read_summary(ref), runs.read_summary(new))
+    assert runs.read_summary(new) == json.loads(json.dumps(summary))
+    manifest = runs.read_manifest(new)
+    assert manifest["status"] == "complete" and manifest["engine"] == "soarlab.fast"
+    assert manifest["scenario"] == runs.read_manifest(ref)["scenario"]
+    theta_ref = json.loads((ref / "theta_final.json").read_text())
+    theta_new = json.loads((new / "theta_final.json").read_text())
+    assert {k: v for k, v in theta_new.items() if k != "theta"} == {
+        k: v for k, v in theta_ref.items() if k != "theta"
+    }
+    assert np.max(np.abs(np.subtract(theta_new["theta"], theta_ref["theta"]))) <= lab.TOLERANCE
+
+
+def test_the_batch_row_is_the_reference_row(lab, tmp_path):
+    flown = lab.scenario("thermal_death", "duration_s=1")
+    (tmp_path / "ref").mkdir()
+    (tmp_path / "fast").mkdir()
+    expected = batch.run_rollout(flown, 3, tmp_path / "ref")
+    actual = fast.run_rollout(flown, 3, tmp_path / "fast")
+    assert actual["seed"] == expected["seed"] == batch.rollout_seed(flown.seed, 3)
+    lab.assert_same_summary(expected, actual)
+
+
+def test_scenarios_it_does_not_cover_are_refused_by_name(lab):
+    jsbsim = lab.scenario("thermal_birth", backend="jsbsim")
+    baseline = lab.scenario("baseline_climb_rule")
+    assert "jsbsim" in fast.unsupported_reason(jsbsim)
+    assert "climb_rule" in fast.unsupported_reason(baseline)
+    assert fast.unsupported_reason(lab.scenario("still_air")) is None
+    with pytest.raises(ParameterError, match=r"baseline_climb_rule.*climb_rule"):
+        fast.fly([baseline])
+
+
+def test_bad_arguments_are_refused(lab):
+    flown = lab.scenario("still_air", "duration_s=0.1")
+    with pytest.raises(ParameterError, match="chunk_steps"):
+        fast.fly([flown], chunk_steps=0)
+    with pytest.raises(ParameterError, match="out_dirs"):
+        fast.fly([flown, flown], out_dirs=["a"])
+    assert fast.fly([]) == []
+
+
+def test_lanes_hold_the_fields_thermals_at_every_time(lab):
+    flown = lab.scenario(
+        "long_flight",
+        "atmosphere.thermals.ranges.t_life_s=[20, 40]",
+        "atmosphere.thermals.ranges.t_off_s=[0, 5]",
+    )
+    field = sim.build(flown).field
+    table = engine._lane_table(engine._lanes(field, 200.0))
+    assert table.shape[0] == field.n_thermals and table.shape[2] == len(LANE_COLUMNS)
+    for t in np.linspace(0.0, 200.0, 97):
+        snapshot = field.thermals_at(float(t))
+        present = (table[:, :, T_BIRTH] <= t) & (t < table[:, :, T_DEATH])
+        lane, generation = np.nonzero(present)
+        assert np.array_equal(lane, np.arange(field.n_thermals))  # one generation per slot, in order
+        rows = table[lane, generation]
+        assert np.array_equal(rows[:, XA] + rows[:, VX] * t, snapshot.x_m)  # field._Window's own formula
+        assert np.array_equal(rows[:, YA] + table[lane, generation, VX + 1] * t, snapshot.y_m)
