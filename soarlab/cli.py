@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from soarlab import __version__
 from soarlab.errors import SoarlabError
 
-COMMANDS = ("polar", "run", "validate", "batch", "convergence", "figures", "compare")
+COMMANDS = ("polar", "run", "validate", "batch", "convergence", "figures", "compare", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

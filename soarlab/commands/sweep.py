@@ -1,0 +1,63 @@
+"""``soarlab sweep``: fly a grid of scenario keys x seeded roll-outs and write one tidy table."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "sweep",
+        help="fly a grid of scenario keys x seeds and write one table",
+        description=(
+            "Fly every grid point of a sweep file (scenario, grid of dotted scenario keys -> value "
+            "lists, seeds per point, overrides) with SEEDS roll-outs each (roll-out i with the seed "
+            "soarlab.batch.rollout_seed(scenario seed, i)), on a local process pool or a Dask cluster, "
+            "and write one Parquet table: a row per roll-out sorted by (cell, rollout), with cell, "
+            "every swept key, rollout, seed, retries and the batch metrics. A roll-out whose worker "
+            "dies is retried. Every cell is validated before anything flies. See sweeps/example_sweep.yaml."
+        ),
+    )
+    parser.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file")
+    parser.add_argument(
+        "--out", default=None, metavar="FILE", help="table path (default: runs/sweep-<name>.parquet)"
+    )
+    parser.add_argument("--executor", choices=("process", "dask"), default="process", help="(process)")
+    parser.add_argument("--workers", type=int, default=None, metavar="N", help="processes (CPU count)")
+    parser.add_argument(
+        "--scheduler", default=None, metavar="tcp://HOST:8786", help="Dask scheduler (with --executor dask)"
+    )
+    parser.add_argument(
+        "--max-retries", type=int, default=2, metavar="N", help="retries per roll-out whose worker died (2)"
+    )
+    parser.add_argument(
+        "--keep-logs",
+        action="store_true",
+        help="keep each roll-out's run directory under <FILE stem>-logs/ (a path shared with the workers)",
+    )
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    import os
+
+    from soarlab.sweep import load_sweep, run_sweep, write_table
+
+    sweep = load_sweep(args.sweep)
+    out = Path(args.out or f"runs/sweep-{Path(args.sweep).stem}.parquet")
+    table = run_sweep(
+        sweep,
+        executor=args.executor,
+        workers=args.workers or os.cpu_count() or 1,
+        scheduler=args.scheduler,
+        max_retries=args.max_retries,
+        keep_logs=out.with_name(f"{out.stem}-logs") if args.keep_logs else None,
+    )
+    path = write_table(table, out)
+    retried = sum(1 for value in table.column("retries").to_pylist() if value)
+    print(
+        f"soarlab sweep: {len(sweep.cells)} cell(s) x {sweep.seeds} roll-out(s) = {table.num_rows} rows "
+        f"({retried} retried) -> {path}"
+    )
+    return 0

@@ -1,0 +1,343 @@
+"""Sweeps: a grid of scenario keys x seeded roll-outs, flown by a process pool or a Dask cluster.
+
+A sweep file names a scenario, a ``grid`` (dotted scenario keys -> lists of values), the number of
+roll-outs per grid point (``seeds``) and optional ``overrides`` (``KEY=VALUE``) applied to every cell.
+Cell ``c`` is the ``c``-th point of the Cartesian product of the grid, in file order (last key
+fastest). Roll-out ``i`` of a cell is ``soarlab.batch.rollout_scenario(cell, i)``, so its row equals
+``soarlab.batch.run_rollout(cell, i, dir)``'s whatever the executor, worker count or retries.
+
+The result is one tidy table: a row per roll-out, sorted by ``(cell, rollout)``, with columns ``cell``,
+each swept key (named by its dotted key), ``rollout``, ``seed``, ``retries`` (how many times the
+roll-out was resubmitted because its worker died) and the rest of the batch row. No wall-clock value
+enters the table, so it is reproducible bytewise.
+"""
+
+from __future__ import annotations
+
+import copy
+import io
+import itertools
+import math
+import multiprocessing
+import shutil
+import tempfile
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from soarlab.batch import RolloutFn, default_rollout_fn, rollout_scenario
+from soarlab.errors import ParameterError, ScenarioError, SoarlabError
+from soarlab.scenario.load import apply_overrides, format_validation_error, read_yaml, validate_mapping
+from soarlab.scenario.schema import Scenario
+
+EXECUTORS: Final = ("process", "dask")
+FIXED_COLUMNS: Final = ("cell", "rollout", "seed", "retries")
+
+Task = tuple[int, int]
+"""``(cell, roll-out index)``."""
+
+
+class SweepFile(BaseModel):
+    """The sweep file's schema; unknown keys are rejected."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    scenario: str = Field(min_length=1)
+    grid: dict[str, list[int | float | str | bool]] = Field(min_length=1)
+    seeds: int = Field(ge=1)
+    overrides: list[str] = Field(default_factory=list)
+
+    @field_validator("grid")
+    @classmethod
+    def _check_grid(cls, grid: dict[str, list[Any]]) -> dict[str, list[Any]]:
+        for key, values in grid.items():
+            if not values:
+                raise ValueError(f"grid key {key!r}: expected a non-empty list of values")
+            if key in FIXED_COLUMNS or not all(key.split(".")):
+                raise ValueError(f"grid key {key!r}: expected a dotted scenario key")
+        return grid
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: the swept keys, each cell's values and scenario, and the roll-outs per cell."""
+
+    source: Path
+    scenario_path: Path
+    keys: tuple[str, ...]
+    values: tuple[tuple[Any, ...], ...]
+    cells: tuple[Scenario, ...]
+    seeds: int
+
+    def tasks(self) -> list[Task]:
+        return [(cell, i) for cell in range(len(self.cells)) for i in range(self.seeds)]
+
+
+def _set_key(raw: dict[str, Any], key: str, value: Any) -> None:
+    node = raw
+    parts = key.split(".")
+    for depth, part in enumerate(parts[:-1]):
+        child = node.setdefault(part, {})
+        if not isinstance(child, dict):
+            raise ScenarioError(f"grid key {key}: {'.'.join(parts[: depth + 1])} is {child!r}, not a mapping")
+        node = child
+    node[parts[-1]] = value
+
+
+def _resolve_scenario_path(source: Path, name: str) -> Path:
+    for candidate in (source.parent / name, Path(name)):
+        if candidate.exists():
+            return candidate
+    raise ScenarioError(f"{source}: scenario: {name!r} found neither next to the sweep file nor here")
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file and build (and check) every cell's scenario, before any flight.
+
+    A bad grid key or value raises ScenarioError naming the key (the scenario schema rejects unknown
+    keys; ``soarlab.sim.build`` checks controller and aircraft parameters).
+    """
+    from soarlab import sim
+
+    source = Path(path)
+    try:
+        spec = SweepFile.model_validate(read_yaml(source))
+    except ValidationError as error:
+        message = format_validation_error(error, str(source))
+        raise ScenarioError(message.replace(": invalid scenario", ": invalid sweep file", 1)) from None
+    scenario_path = _resolve_scenario_path(source, spec.scenario)
+    base = apply_overrides(read_yaml(scenario_path), spec.overrides)
+    keys = tuple(spec.grid)
+    values = tuple(itertools.product(*(spec.grid[key] for key in keys)))
+    cells = []
+    for index, point in enumerate(values):
+        raw = copy.deepcopy(base)
+        for key, value in zip(keys, point, strict=True):
+            _set_key(raw, key, value)
+        where = ", ".join(f"{key}={value!r}" for key, value in zip(keys, point, strict=True))
+        try:
+            cell = validate_mapping(raw, f"{source} grid cell {index} ({where})")
+            sim.build(rollout_scenario(cell, 0))
+        except SoarlabError as error:
+            if isinstance(error, ScenarioError) and str(error).startswith(str(source)):
+                raise
+            raise ScenarioError(f"{source} grid cell {index} ({where}): {error}") from None
+        cells.append(cell)
+    return Sweep(source, scenario_path, keys, values, tuple(cells), spec.seeds)
+
+
+# -- one roll-out (what runs in a worker) ---------------------------------------------------------------
+
+
+def fly_task(rollout_fn: RolloutFn, scenario: Scenario, index: int, logs_dir: str | None) -> dict[str, Any]:
+    """Fly roll-out ``index`` of ``scenario`` into a fresh temporary directory and return its row; the
+    directory is deleted unless ``logs_dir`` is given, to which it is then moved as ``NNN/``."""
+    tmp = Path(tempfile.mkdtemp(prefix="soarlab-sweep-"))
+    try:
+        row = rollout_fn(scenario, index, tmp)
+        if logs_dir is not None:
+            target = Path(logs_dir) / f"{index:03d}"
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.rmtree(target, ignore_errors=True)
+            shutil.move(str(tmp), target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return row
+
+
+# -- executors ---------------------------------------------------------------------------------------------
+
+
+def _check_count(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ParameterError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+    return value
+
+
+def _give_up(task: Task, retries: int, error: BaseException) -> SoarlabError:
+    return SoarlabError(
+        f"cell {task[0]} roll-out {task[1]}: failed after {retries} retries ({type(error).__name__}: {error})"
+    )
+
+
+def _run_process_pool(
+    call: Callable[[Task], Any], tasks: Sequence[Task], workers: int, max_retries: int
+) -> tuple[dict[Task, dict[str, Any]], dict[Task, int]]:
+    """Fly ``tasks`` in a pool of ``workers`` spawned processes, at most ``workers`` in flight, so a
+    task in flight when the pool breaks (a worker died) was really running: it is retried, the pool
+    recreated and the unfinished tasks resubmitted."""
+    rows: dict[Task, dict[str, Any]] = {}
+    retries = dict.fromkeys(tasks, 0)
+    queue = list(tasks)
+    context = multiprocessing.get_context("spawn")
+    while queue:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+        in_flight: dict[Any, Task] = {}
+        broken = False
+        try:
+            while (queue or in_flight) and not broken:
+                while queue and len(in_flight) < workers:
+                    task = queue.pop(0)
+                    in_flight[pool.submit(*call(task))] = task
+                done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for future in done:
+                    task = in_flight.pop(future)
+                    try:
+                        rows[task] = future.result()
+                    except BrokenProcessPool as error:
+                        broken = True
+                        _retry(task, retries, max_retries, error)
+                        queue.append(task)
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        for future, task in in_flight.items():
+            if future.done() and not future.cancelled() and future.exception() is None:
+                rows[task] = future.result()
+                continue
+            _retry(task, retries, max_retries, BrokenProcessPool("a worker process died"))
+            queue.append(task)
+        queue.sort()
+    return rows, retries
+
+
+def _retry(task: Task, retries: dict[Task, int], max_retries: int, error: BaseException) -> None:
+    if retries[task] >= max_retries:
+        raise _give_up(task, retries[task], error) from None
+    retries[task] += 1
+
+
+def _run_dask(
+    call: Callable[[Task], Any], tasks: Sequence[Task], scheduler: Any, max_retries: int
+) -> tuple[dict[Task, dict[str, Any]], dict[Task, int]]:
+    """Fly ``tasks`` on a Dask cluster (``scheduler``: an address or a ``distributed.Client``). A task
+    whose future errors for a reason other than a SoarlabError (a lost worker: KilledWorker, a closed
+    connection) is resubmitted and counted as a retry; one the scheduler reschedules by itself is not."""
+    from distributed import Client, as_completed
+
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    rows: dict[Task, dict[str, Any]] = {}
+    retries = dict.fromkeys(tasks, 0)
+    try:
+        futures = {}
+        for task in tasks:
+            fn, *args = call(task)
+            futures[client.submit(fn, *args, pure=False)] = task
+        pending = as_completed(list(futures))
+        for future in pending:
+            task = futures.pop(future)
+            try:
+                rows[task] = future.result()
+            except SoarlabError:
+                raise
+            except Exception as error:
+                _retry(task, retries, max_retries, error)
+                fn, *args = call(task)
+                again = client.submit(fn, *args, pure=False)
+                futures[again] = task
+                pending.add(again)
+    finally:
+        if client is not scheduler:
+            client.close()
+    return rows, retries
+
+
+# -- the sweep ---------------------------------------------------------------------------------------------
+
+
+def run_sweep(
+    sweep: Sweep,
+    *,
+    executor: str = "process",
+    workers: int = 1,
+    scheduler: Any = None,
+    max_retries: int = 2,
+    keep_logs: str | Path | None = None,
+    rollout_fn: RolloutFn | None = None,
+):
+    """Fly every ``(cell, roll-out)`` of ``sweep`` and return the tidy table (a pyarrow Table).
+
+    ``executor`` "process" uses ``workers`` spawned processes; "dask" uses the cluster at
+    ``scheduler`` (``tcp://HOST:8786`` or a ``distributed.Client``). ``rollout_fn`` (picklable, the
+    signature of ``soarlab.batch.run_rollout``) defaults to ``default_rollout_fn`` of each cell.
+    ``keep_logs``: a directory (shared with the workers) that keeps every roll-out's run directory
+    as ``cellCCC/NNN/``.
+    """
+    if executor not in EXECUTORS:
+        raise ParameterError(f"executor: expected one of {EXECUTORS}, got {executor!r}")
+    _check_count("max_retries", max_retries, 0)
+    logs_dir = None if keep_logs is None else str(Path(keep_logs).resolve())
+    fns = [rollout_fn or default_rollout_fn(cell) for cell in sweep.cells]
+
+    def call(task: Task) -> tuple[Any, ...]:
+        cell, index = task
+        cell_logs = None if logs_dir is None else f"{logs_dir}/cell{cell:03d}"
+        return (fly_task, fns[cell], sweep.cells[cell], index, cell_logs)
+
+    tasks = sweep.tasks()
+    if executor == "process":
+        rows, retries = _run_process_pool(call, tasks, _check_count("workers", workers, 1), max_retries)
+    else:
+        if scheduler is None:
+            raise ParameterError("scheduler: the dask executor needs a scheduler address, got None")
+        rows, retries = _run_dask(call, tasks, scheduler, max_retries)
+    return sweep_table(sweep, rows, retries)
+
+
+def sweep_table(sweep: Sweep, rows: Mapping[Task, dict[str, Any]], retries: Mapping[Task, int]):
+    """The tidy table of finished rows, sorted by ``(cell, rollout)``. Column types follow the first
+    row (int, str, float) as in ``soarlab.batch``; swept columns are inferred from their values."""
+    import pyarrow as pa
+
+    order = sorted(rows)
+    first = rows[order[0]]
+    columns = ["cell", *sweep.keys, "rollout", "seed", "retries"]
+    columns += [key for key in first if key not in columns]
+    for task in order[1:]:
+        columns += [key for key in rows[task] if key not in columns]
+    arrays = {"cell": pa.array([task[0] for task in order], type=pa.int64())}
+    for position, key in enumerate(sweep.keys):
+        arrays[key] = pa.array([sweep.values[task[0]][position] for task in order])
+    arrays["rollout"] = pa.array([task[1] for task in order], type=pa.int64())
+    arrays["seed"] = pa.array([int(rows[task]["seed"]) for task in order], type=pa.int64())
+    arrays["retries"] = pa.array([retries[task] for task in order], type=pa.int64())
+    for key in columns[len(arrays) :]:
+        sample = first.get(key)
+        kind = (
+            pa.string()
+            if isinstance(sample, str)
+            else pa.int64()
+            if isinstance(sample, int) and not isinstance(sample, bool)
+            else pa.float64()
+        )
+        arrays[key] = pa.array([rows[task].get(key, math.nan) for task in order], type=kind)
+    return pa.table(arrays)
+
+
+def write_table(table: Any, path: str | Path) -> Path:
+    """Write the table as Parquet (zstd), atomically; the same table gives the same bytes."""
+    import pyarrow.parquet as pq
+
+    from soarlab.runs import atomic_write_bytes
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buffer = io.BytesIO()
+    pq.write_table(table, buffer, compression="zstd")
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
+__all__ = [
+    "EXECUTORS",
+    "Sweep",
+    "SweepFile",
+    "fly_task",
+    "load_sweep",
+    "run_sweep",
+    "sweep_table",
+    "write_table",
+]
