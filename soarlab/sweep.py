@@ -217,7 +217,13 @@ def _run_dask(
     """Fly ``tasks`` on a Dask cluster (``scheduler``: an address or a ``distributed.Client``). A task
     whose future errors for a reason other than a SoarlabError (a lost worker: KilledWorker, a closed
     connection) is resubmitted and counted as a retry; one the scheduler reschedules by itself is not."""
-    from distributed import Client, as_completed
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise SoarlabError(
+            "--executor dask: the 'distributed' package is not installed; "
+            "pip install 'dask[distributed]' (or soarlab's test extra)"
+        ) from None
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     rows: dict[Task, dict[str, Any]] = {}
