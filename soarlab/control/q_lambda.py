@@ -66,24 +66,11 @@ class QLambdaController(QLearningController):
         self._trace[:] = 0.0
         super().pause()
 
-    def _update(self, state: AircraftState) -> None:
-        dt = state.t_s - self._t_prev_s
-        if not dt > 0.0:
-            raise ParameterError(
-                f"state.t_s: must increase between act() calls, got {state.t_s!r} after {self._t_prev_s!r}"
-            )
-        energy_rate = (state.energy_height_m - self._E_prev_m) / dt
-        config = self.config
-        reward = config.reward_scale * (energy_rate - config.reward_baseline_mps)
-        delta = reward + config.discount * max(self._q.tolist()) - self._q_prev
+    def _apply_td_error(self, delta: float) -> None:
+        """Watkins Q(lambda): decay the trace, add phi(s, a), and step theta along the trace."""
         self._trace *= self._trace_factor
         self._reading.add(self._trace, self._a_prev, self._phi_prev, 1.0)
-        self._theta += (config.learning_rate * delta) * self._trace
-        self._reading.q_values(self._theta, self._F, self._q)
-        self._energy_rate_mps = energy_rate
-        self._reward = reward
-        self._td_error = delta
-        self._updated = True
+        self._theta += (self.config.learning_rate * delta) * self._trace
 
     def _choose(self, state: AircraftState) -> Command:
         command = super()._choose(state)

@@ -274,6 +274,7 @@ class QLearningController:
         reading.q_values(self._theta, self._F, self._q)
 
     def _update(self, state: AircraftState) -> None:
+        """The TD update of the pending transition, then the Q-values at ``state`` under the new theta."""
         dt = state.t_s - self._t_prev_s
         if not dt > 0.0:
             raise ParameterError(
@@ -283,12 +284,16 @@ class QLearningController:
         config = self.config
         reward = config.reward_scale * (energy_rate - config.reward_baseline_mps)
         delta = reward + config.discount * max(self._q.tolist()) - self._q_prev
-        self._reading.add(self._theta, self._a_prev, self._phi_prev, config.learning_rate * delta)
+        self._apply_td_error(delta)
         self._reading.q_values(self._theta, self._F, self._q)
         self._energy_rate_mps = energy_rate
         self._reward = reward
         self._td_error = delta
         self._updated = True
+
+    def _apply_td_error(self, delta: float) -> None:
+        """``theta += learning_rate delta phi(s, a)``: the one step a learning rule may replace."""
+        self._reading.add(self._theta, self._a_prev, self._phi_prev, self.config.learning_rate * delta)
 
     def _choose(self, state: AircraftState) -> Command:
         """Epsilon-greedy action at the observed state; applies it and stores the pending transition."""
