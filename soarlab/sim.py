@@ -191,6 +191,7 @@ def fly(
     n_steps = round(scenario.duration_s / control_dt)
     progress_every = max(1, round(1.0 / control_dt))
     aircraft, controller = flight.aircraft, flight.controller
+    flying = FlightStatus.FLYING  # a local: an enum attribute lookup costs ~0.2 us, twice a step
 
     started = time.perf_counter()
     state = aircraft.reset(flight.initial)
@@ -203,9 +204,9 @@ def fly(
             # --- physics -------------------------------------------------------------------------
             for _ in range(substeps):
                 state = aircraft.step(command, physics_dt)
-                if state.status is not FlightStatus.FLYING:
+                if state.status is not flying:
                     break
-            if state.status is not FlightStatus.FLYING:
+            if state.status is not flying:
                 break
             # --- control: observe, learn, act ------------------------------------------------------
             command = controller.act(state)
