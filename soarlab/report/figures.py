@@ -484,30 +484,14 @@ def ground_track_figure(
             extent_e += t_e
             extent_n += t_n
 
-        ax.plot(east_m[0], north_m[0], "o", color=COLOURS["start"], markersize=8, markeredgecolor="black")
-        ax.plot(east_m[-1], north_m[-1], "s", color=COLOURS["end"], markersize=8, markeredgecolor="black")
-        handles.append(
-            Line2D(
-                [],
-                [],
-                marker="o",
-                linestyle="",
-                color=COLOURS["start"],
-                markeredgecolor="black",
-                label=f"start, t = {t_s[0]:.0f} s",
-            )
-        )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                marker="s",
-                linestyle="",
-                color=COLOURS["end"],
-                markeredgecolor="black",
-                label=f"end, t = {t_s[-1]:.0f} s",
-            )
-        )
+        for i, marker, key in ((0, "o", "start"), (-1, "s", "end")):
+            ax.plot(east_m[i], north_m[i], marker, color=COLOURS[key], markersize=8, markeredgecolor="black")
+            handles.append(
+                Line2D(
+                    [], [], marker=marker, linestyle="", color=COLOURS[key], markeredgecolor="black",
+                    label=f"{key}, t = {t_s[i]:.0f} s",
+                )
+            )  # fmt: skip
 
         east_lim, north_lim = _square_limits(np.concatenate(extent_e), np.concatenate(extent_n), 0.04)
         ax.set_xlim(*east_lim)
