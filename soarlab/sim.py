@@ -8,7 +8,6 @@ period; the controller sees every control step; the log keeps every ``log_every`
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -24,7 +23,7 @@ from soarlab.errors import SoarlabError
 from soarlab.scenario.schema import Scenario
 from soarlab.seeding import generator, seed_sequence
 
-STATE_COLUMNS = tuple(f.name for f in dataclasses.fields(AircraftState) if f.name != "status")
+STATE_COLUMNS = tuple(name for name in AircraftState._fields if name != "status")
 COMMAND_COLUMNS = ("cmd_alpha_rad", "cmd_beta_rad", "cmd_mu_rad")
 THERMAL_COLUMNS = ("t_s", "thermal_id", "x_m", "y_m", "w_star_mps", "zi_m", "c", "r2_m")
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +13,7 @@ from soarlab.aircraft.registry import backend_names
 from soarlab.cli import main
 
 SCENARIOS = Path(__file__).parents[1] / "scenarios"
-STATE_FIELDS = [f.name for f in dataclasses.fields(AircraftState) if f.name != "status"]
+STATE_FIELDS = [name for name in AircraftState._fields if name != "status"]
 
 
 def run_cli(out: Path, backend: str, *settings: str) -> Path:

@@ -24,7 +24,6 @@ bracket, MODELS.md's correction of the paper's typesetting).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -301,7 +300,7 @@ class PointMassGlider:
             # Singular at the new state: V passed through zero within the step, or something broke.
             slowed = math.isfinite(sum(x)) and x[3] < MIN_SPEED_MPS
             status = FlightStatus.ZERO_SPEED if slowed else FlightStatus.NON_FINITE
-            self._state = dataclasses.replace(self._state, status=status)
+            self._state = self._state._replace(status=status)
             return self._state
         return state
 

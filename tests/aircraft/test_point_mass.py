@@ -94,7 +94,7 @@ def fly(glider: PointMassGlider, command: Command, duration_s: float, dt_s: floa
 
 
 def finite_fields(state: AircraftState) -> bool:
-    return all(math.isfinite(getattr(state, name)) for name in AircraftState.__slots__ if name != "status")
+    return all(math.isfinite(getattr(state, name)) for name in AircraftState._fields if name != "status")
 
 
 # --- the equations -----------------------------------------------------------------------------------

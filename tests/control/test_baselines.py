@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -114,8 +113,7 @@ def test_air_relative_alpha_makes_the_point_mass_see_alpha_0(state_factory):
         V = rng.uniform(10.0, 25.0)
         wind = rng.uniform(-3.0, 3.0, size=3)
         x = (0.0, 0.0, 300.0, V, gamma, chi)
-        state = dataclasses.replace(
-            state_factory(V_mps=V, chi_rad=chi, mu_rad=mu),
+        state = state_factory(V_mps=V, chi_rad=chi, mu_rad=mu)._replace(
             gamma_rad=gamma,
             wind_north_mps=wind[0],
             wind_east_mps=wind[1],
@@ -127,7 +125,7 @@ def test_air_relative_alpha_makes_the_point_mass_see_alpha_0(state_factory):
             ALPHA0, abs=1e-12
         )
         vane = air_data(x, Command(state.alpha_rad, 0.0, mu), wind, airframe).alpha_w_rad
-        with_vane = policy.alpha_rad(dataclasses.replace(state, alpha_air_rad=vane))
+        with_vane = policy.alpha_rad(state._replace(alpha_air_rad=vane))
         assert with_vane == pytest.approx(alpha, abs=1e-12)
     still = state_factory(V_mps=15.0, mu_rad=0.4)
     assert policy.alpha_rad(still) == pytest.approx(ALPHA0, abs=1e-15)

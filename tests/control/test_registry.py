@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -147,9 +146,9 @@ def test_air_relative_damped_alpha_is_the_damped_target_less_the_wind_share(stat
     policy = build_alpha_policy_for_test("air_relative_damped", damping_gain_s=0.2, authority_rad=0.05)
     assert isinstance(policy, AirRelativeAlpha)
     alpha_0 = AIRFRAME.best_glide_alpha_rad()
-    state = dataclasses.replace(state_factory(0.0), gammadot_radps=0.1, alpha_rad=0.05, alpha_air_rad=0.12)
+    state = state_factory(0.0)._replace(gammadot_radps=0.1, alpha_rad=0.05, alpha_air_rad=0.12)
     assert policy.alpha_rad(state) == pytest.approx(alpha_0 - 0.2 * 0.1 - (0.12 - 0.05), abs=1e-15)
-    steep = dataclasses.replace(state, gammadot_radps=-1.0)  # -k_q gammadot = +0.2, clipped to +0.05
+    steep = state._replace(gammadot_radps=-1.0)  # -k_q gammadot = +0.2, clipped to +0.05
     assert policy.alpha_rad(steep) == pytest.approx(alpha_0 + 0.05 - 0.07, abs=1e-15)
 
 
