@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol, runtime_checkable
 
@@ -130,9 +131,26 @@ class WindField(Protocol):
 
     ``position_m`` has shape (..., 3); the result has the same shape, components (north, east, up)
     in m/s. It must not depend on the order of calls: the same (position, t) gives the same wind.
+
+    A field may also offer ``wind_at_point(x_m, y_m, z_m, t_s) -> (north, east, up)``, the same
+    numbers in plain floats without the arrays (``point_wind``): backends query one point per step.
     """
 
     def wind_at(self, position_m: np.ndarray, t_s: float) -> np.ndarray: ...
+
+
+def point_wind(wind: WindField) -> Callable[[float, float, float, float], tuple[float, float, float]]:
+    """``wind``'s one-point query: its ``wind_at_point``, or ``wind_at`` at one point as floats."""
+    method = getattr(wind, "wind_at_point", None)
+    if callable(method):
+        return method
+    wind_at = wind.wind_at
+
+    def at_point(x_m: float, y_m: float, z_m: float, t_s: float) -> tuple[float, float, float]:
+        north, east, up = wind_at(np.array([x_m, y_m, z_m]), t_s).tolist()
+        return north, east, up
+
+    return at_point
 
 
 @runtime_checkable
@@ -151,6 +169,9 @@ class CalmAir:
     def wind_at(self, position_m: np.ndarray, t_s: float) -> np.ndarray:
         return np.zeros(np.shape(position_m), dtype=float)
 
+    def wind_at_point(self, x_m: float, y_m: float, z_m: float, t_s: float) -> tuple[float, float, float]:
+        return 0.0, 0.0, 0.0
+
 
 class UniformWind:
     """The same wind vector everywhere and always (tests, calibration)."""
@@ -164,5 +185,10 @@ class UniformWind:
             ]
         )
 
+        self._point = tuple(self._wind.tolist())
+
     def wind_at(self, position_m: np.ndarray, t_s: float) -> np.ndarray:
         return np.broadcast_to(self._wind, np.shape(position_m)).copy()
+
+    def wind_at_point(self, x_m: float, y_m: float, z_m: float, t_s: float) -> tuple[float, float, float]:
+        return self._point

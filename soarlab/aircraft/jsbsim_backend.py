@@ -25,6 +25,13 @@ tracking errors (shifted command minus air-relative angle).
 Wind. Before every JSBSim step the field's wind at the aircraft's position and time is written to
 ``atmosphere/wind-{north,east,down}-fps`` (an updraft is a negative wind-down).
 
+Speed. A JSBSim step costs about 4 us, and issue 4 asks the full step (wind, loops, state) to keep
+half the bare ``run()`` rate. So the arithmetic around the call is compiled (``jsbsim_kernels``: the
+loops and the read-out, transcribed bit for bit from ``autopilot`` and the formulas here), the
+properties are read through cached nodes, and the state is a NamedTuple built in one go; what is left
+in Python is the property reads and writes and the wind query. ``python -m
+soarlab.aircraft.twin_check --speed`` measures it.
+
 Flight end: z <= 0 or a contact point touching (GROUND_CONTACT), air-relative alpha outside the
 airframe's range (STALL), |mu| above 80 deg or |gamma| above 89 deg (LOSS_OF_CONTROL), airspeed below
 1 m/s (ZERO_SPEED), any non-finite value (NON_FINITE). Further steps then raise.
@@ -53,11 +60,28 @@ from soarlab.aircraft.base import (
     FlightStatus,
     InitialState,
     WindField,
+    point_wind,
+)
+from soarlab.aircraft.jsbsim_kernels import (
+    AIR,
+    COMMAND,
+    GAMMA_LIMIT_RAD,
+    KEEP,
+    MIN_AIRSPEED_MPS,
+    MU_LIMIT_RAD,
+    SET,
+    SHIFT,
+    STATUS_NAMES,
+    SURFACES,
+    entry_point,
+    loop_surfaces,
+    new_work,
+    read_out,
+    sense,
 )
 from soarlab.errors import BackendError, ParameterError, check_finite, check_positive, check_range
 from soarlab.units import (
     FT_PER_M,
-    G_MPS2,
     M_PER_FT,
     RAD_PER_DEG,
     RHO_KGPM3_PER_SLUG_FT3,
@@ -67,10 +91,12 @@ from soarlab.units import (
 REPO_AIRCRAFT_DIR = Path(__file__).resolve().parents[2] / "aircraft"
 PARAMETER_FILE = "soarlab.yaml"
 
-MU_LIMIT_RAD = 80.0 * RAD_PER_DEG
-GAMMA_LIMIT_RAD = 89.0 * RAD_PER_DEG
-MIN_AIRSPEED_MPS = 1.0
 _FLYING = FlightStatus.FLYING
+_STATUSES = tuple(FlightStatus[name] for name in STATUS_NAMES)
+"""FlightStatus by ``jsbsim_kernels`` status code."""
+_new_tuple = tuple.__new__
+"""Builds the AircraftState from a complete tuple of its fields without NamedTuple's Python-level
+``__new__`` (a quarter of the state's cost)."""
 """The hot path compares with this: looking a member up on its Enum class costs about 0.2 us in Python
 3.11 (three times a step, 3 % of it)."""
 CONTACT_CHECK_M = 30.0
@@ -517,6 +543,7 @@ class JSBSimGlider:
         if command_frame not in COMMAND_FRAMES:
             raise ParameterError(f"command_frame: expected one of {COMMAND_FRAMES}, got {command_frame!r}")
         self.command_frame = command_frame
+        self._inertial = command_frame == "inertial"
         self.isa = isa
         self.rho_kgpm3 = RHO_SEA_LEVEL_KGPM3 if rho_kgpm3 is None else check_positive("rho_kgpm3", rho_kgpm3)
         self._rho_target = None if isa else self.rho_kgpm3 / RHO_KGPM3_PER_SLUG_FT3
@@ -524,7 +551,7 @@ class JSBSimGlider:
         self.loops.hold_airspeed(airspeed_hold_mps)
         self.fdm, manager = _new_fdm(airframe, self.dt_s)
         self._loop_getters = tuple(manager.get_node(name).get_double_value for name in LOOP_READS)
-        self._getters = self._loop_getters + tuple(manager.get_node(n).get_double_value for n in STATE_READS)
+        self._state_getters = tuple(manager.get_node(name).get_double_value for name in STATE_READS)
         self._w = {key: manager.get_node(name) for key, name in WRITE.items()}
         self._density = self._loop_getters[LOOP_READS.index("atmosphere/rho-slugs_ft3")]
         self._set_sea_level_pressure = self._w["sea_level_pressure"].set_double_value
@@ -542,15 +569,17 @@ class JSBSimGlider:
         )
         self._set_surfaces = tuple(self._w[key].set_double_value for key in ("elevator", "aileron", "rudder"))
         self._alpha_range = (airframe.alpha_min_rad, airframe.alpha_max_rad)
-        self._position = np.zeros(3)
+        self._work = new_work(airframe.loops, self.loops.airspeed_target_mps, self.dt_s, self._alpha_range)
+        self._wind_at_point = point_wind(wind)
+        floats = (0.0,) * 24
+        self._loop_surfaces = entry_point(loop_surfaces, self._work, SHIFT, *floats[:6])
+        self._sense_kernel = entry_point(sense, self._work, False, *floats[:9])
+        self._read_out = entry_point(read_out, self._work, False, *floats)
         self._origin = (0.0, 0.0)
         self._steps = 0
         self._substeps_of: tuple[float, int] = (-1.0, 0)
         self._state: AircraftState | None = None
-        self._command = (0.0, 0.0, 0.0)
         self._wind = (0.0, 0.0, 0.0)
-        self._air = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # alpha, beta, mu, rates, airspeed, rate
-        self._surfaces = (0.0, 0.0, 0.0)
 
     # -- interface -------------------------------------------------------------------------------
 
@@ -600,17 +629,21 @@ class JSBSimGlider:
             raise BackendError(f"jsbsim: run_ic failed for {self.airframe.model_file} at {initial!r}")
         self._origin = (initial.x_m, initial.y_m)
         self._steps = 0
+        # The loops from their parameters (an airspeed hold set on ``loops`` since takes effect here),
+        # integrals zero, tracking the initial attitude from the trim elevator.
         self.loops.reset()
-        self._command = (alpha, initial.beta_rad, initial.mu_rad)
+        work = self._work = new_work(
+            self.airframe.loops, self.loops.airspeed_target_mps, self.dt_s, self._alpha_range
+        )
         loops = self.airframe.loops
-        self._surfaces = (loops.elevator_trim_offset + loops.elevator_trim_per_rad * alpha, 0.0, 0.0)
-        w["elevator"].set_double_value(self._surfaces[0])
+        work[COMMAND : COMMAND + 3] = (alpha, initial.beta_rad, initial.mu_rad)
+        work[SURFACES] = loops.elevator_trim_offset + loops.elevator_trim_per_rad * alpha
+        w["elevator"].set_double_value(work[SURFACES])
         w["aileron"].set_double_value(0.0)
         w["rudder"].set_double_value(0.0)
         # run_ic zeroes the wind: inject the start point's, then let JSBSim recompute its forces there
         # without advancing time.
-        self._position[:] = (initial.x_m, initial.y_m, initial.z_m)
-        self._inject_wind(0.0)
+        self._inject_wind(initial.x_m, initial.y_m, initial.z_m, 0.0)
         if self._rho_target is not None:
             self._hold_density(self._density())
         # JSBSim's alpha-dot uses the accelerations of the step before, left over from the previous
@@ -620,8 +653,8 @@ class JSBSimGlider:
             self.fdm.run()
         self.fdm.resume_integration()
         self._switch_ground_reactions(initial.z_m)
-        airspeed = self._loop_getters[LOOP_READS.index("velocities/vt-fps")]() * M_PER_FT
-        self._air = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, airspeed, 0.0)  # no airspeed rate at the start
+        # No airspeed rate at the start: the previous airspeed is this one.
+        work[AIR + 6] = self._loop_getters[LOOP_READS.index("velocities/vt-fps")]() * M_PER_FT
         self._state = None
         state = self._read_state()
         if state.status is FlightStatus.NON_FINITE:
@@ -645,30 +678,22 @@ class JSBSimGlider:
             raise ParameterError(f"command: expected finite alpha_rad, beta_rad, mu_rad, got {command!r}")
         # A Command means what it means on the point mass: angles to the inertial velocity (MODELS.md
         # §3). The loops track the air-relative angles, so the command is shifted by the measured
-        # difference between the two, which only wind makes non-zero.
-        if self.command_frame == "inertial":
-            alpha_air, beta_air, mu_air = self._air[:3]
-            alpha_c += alpha_air - state.alpha_rad
-            beta_c += beta_air - state.beta_rad
-            mu_c += math.remainder(mu_air - state.mu_rad, 2.0 * math.pi)
-        self._command = (alpha_c, beta_c, mu_c)
-        dt = self.dt_s
+        # difference between the two, which only wind makes non-zero (``loop_surfaces``).
+        mode = SHIFT if self._inertial else SET
+        work = self._work
         set_elevator, set_aileron, set_rudder = self._set_surfaces
-        update, run = self.loops.update, self.fdm.run
+        run, surfaces = self.fdm.run, self._loop_surfaces
         for i in range(n):
-            if i > 0:
-                status = self._sense()
-                if status is not _FLYING:
-                    return self._read_state()
-                self._inject_wind(self._steps * dt)
-            alpha, beta, mu, alphadot, betadot, mudot, airspeed, airspeed_rate = self._air
-            surfaces = update(
-                alpha_c, beta_c, mu_c, alpha, beta, mu, alphadot, betadot, mudot, airspeed, airspeed_rate, dt
+            if i:
+                if self._sense():  # the flight ended
+                    break
+                mode = KEEP
+            elevator, aileron, rudder = surfaces(
+                work, mode, alpha_c, beta_c, mu_c, state.alpha_rad, state.beta_rad, state.mu_rad
             )
-            set_elevator(surfaces[0])
-            set_aileron(surfaces[1])
-            set_rudder(surfaces[2])
-            self._surfaces = surfaces
+            set_elevator(elevator)
+            set_aileron(aileron)
+            set_rudder(rudder)
             if not run():
                 raise BackendError("jsbsim: FGFDMExec.run() reported the simulation terminated")
             self._steps += 1
@@ -679,16 +704,17 @@ class JSBSimGlider:
         the measured vane angles): the air-relative bank, the tracking errors (the command, shifted to
         air-relative angles, minus the air-relative angle), the normalized surface commands and the
         density."""
-        alpha, beta, mu = self._air[:3]
-        alpha_c, beta_c, mu_c = self._command
+        alpha, beta, mu = self._work[AIR : AIR + 3].tolist()
+        alpha_c, beta_c, mu_c = self._work[COMMAND : COMMAND + 3].tolist()
+        elevator, aileron, rudder = self._work[SURFACES : SURFACES + 3].tolist()
         return {
             "mu_air_rad": mu,
             "alpha_error_rad": alpha_c - alpha,
             "beta_error_rad": beta_c - beta,
             "mu_error_rad": math.remainder(mu_c - mu, 2.0 * math.pi),
-            "elevator_norm": self._surfaces[0],
-            "aileron_norm": self._surfaces[1],
-            "rudder_norm": self._surfaces[2],
+            "elevator_norm": elevator,
+            "aileron_norm": aileron,
+            "rudder_norm": rudder,
             "rho_kgpm3": self._density() * RHO_KGPM3_PER_SLUG_FT3,
         }
 
@@ -706,72 +732,80 @@ class JSBSimGlider:
         self._substeps_of = (dt_s, n)
         return n
 
-    def _inject_wind(self, t_s: float) -> None:
-        """Write the field's wind at ``_position`` and ``t_s`` into JSBSim (used by its next step)."""
-        wn, we, wu = self.wind.wind_at(self._position, t_s).tolist()
+    def _inject_wind(self, x: float, y: float, z: float, t_s: float) -> tuple[float, float, float]:
+        """Write the field's wind at ``(x, y, z)`` and ``t_s`` into JSBSim (used by its next step)."""
+        wind = wn, we, wu = self._wind_at_point(x, y, z, t_s)
         set_north, set_east, set_down = self._set_wind
         set_north(wn * FT_PER_M)
         set_east(we * FT_PER_M)
         set_down(-wu * FT_PER_M)
-        self._wind = (wn, we, wu)
+        self._wind = wind
+        return wind
 
-    def _sense(self) -> FlightStatus:
-        """Read what the loops need after a JSBSim step (position into ``_position``); the status."""
-        north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, rho = [
-            get() for get in self._loop_getters
-        ]
-        return self._take_air(north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, rho)
+    def _housekeeping(self, agl_ft: float, rho: float) -> tuple[float, bool]:
+        """After a JSBSim step: hold the density, switch the ground reactions by height; the height in
+        m and whether a contact point touches."""
+        target = self._rho_target
+        if target is not None and abs(rho - target) > 1e-6 * target:
+            self._hold_density(rho)
+        z = agl_ft * M_PER_FT
+        low = z < CONTACT_CHECK_M
+        if low is not self._ground_reactions_on:
+            self._switch_ground_reactions(z)
+        return z, low and any(wow() > 0.5 for wow in self._contacts)
 
-    def _take_air(
-        self,
-        north: float,
-        east: float,
-        agl: float,
-        alpha: float,
-        beta: float,
-        phi: float,
-        theta: float,
-        alphadot: float,
-        betadot: float,
-        phidot: float,
-        vt: float,
-        rho: float,
-    ) -> FlightStatus:
-        """Store one JSBSim step's loop measurements (SI), hold the density, and say whether the flight
-        goes on."""
+    def _sense(self) -> int:
+        """After a JSBSim step within ``step``: the loops' measurements into the work array, the wind
+        at the new position and time injected, and the flight's status code (0: flying)."""
+        get = self._loop_getters
+        north, east, agl, alpha, beta = get[0](), get[1](), get[2](), get[3](), get[4]()
+        phi, theta, alphadot, betadot, phidot, vt, rho = (
+            get[5](), get[6](), get[7](), get[8](), get[9](), get[10](), get[11](),
+        )  # fmt: skip
+        z, touching = self._housekeeping(agl, rho)
+        origin = self._origin
+        self._inject_wind(
+            origin[0] + north * M_PER_FT, origin[1] + east * M_PER_FT, z, self._steps * self.dt_s
+        )
+        return self._sense_kernel(
+            self._work, touching, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, z
+        )
+
+    def _read_state(self) -> AircraftState:
+        """``_sense`` after the last JSBSim step of ``step``, and the full state. (``_housekeeping`` and
+        ``_inject_wind`` inlined: this runs at every step, and each call costs 3 % of it.)"""
+        get = self._loop_getters
+        north, east, agl, alpha, beta = get[0](), get[1](), get[2](), get[3](), get[4]()
+        phi, theta, alphadot, betadot, phidot, vt, rho = (
+            get[5](), get[6](), get[7](), get[8](), get[9](), get[10](), get[11](),
+        )  # fmt: skip
+        get = self._state_getters
+        vn, ve, vd, u, v, w = get[0](), get[1](), get[2](), get[3](), get[4](), get[5]()
+        udot, vdot, wdot, p, q, r = get[6](), get[7](), get[8](), get[9](), get[10](), get[11]()
         target = self._rho_target
         if target is not None and abs(rho - target) > 1e-6 * target:
             self._hold_density(rho)
         z = agl * M_PER_FT
-        if (z < CONTACT_CHECK_M) is not self._ground_reactions_on:
+        low = z < CONTACT_CHECK_M
+        if low is not self._ground_reactions_on:
             self._switch_ground_reactions(z)
-        pos = self._position
-        pos[0] = self._origin[0] + north * M_PER_FT
-        pos[1] = self._origin[1] + east * M_PER_FT
-        pos[2] = z
-        mu = wind_axis_bank_rad(phi, theta, alpha, beta)
-        airspeed = vt * M_PER_FT
-        self._air = (
-            alpha,
-            beta,
-            mu,
-            alphadot,
-            betadot,
-            phidot,
-            airspeed,
-            (airspeed - self._air[6]) / self.dt_s,
+        origin = self._origin
+        x, y, t_s = origin[0] + north * M_PER_FT, origin[1] + east * M_PER_FT, self._steps * self.dt_s
+        wind = wn, we, wu = self._wind_at_point(x, y, z, t_s)
+        set_north, set_east, set_down = self._set_wind
+        set_north(wn * FT_PER_M)
+        set_east(we * FT_PER_M)
+        set_down(-wu * FT_PER_M)
+        self._wind = wind
+        code, values, alpha_air, beta_air = self._read_out(
+            self._work, low and any(wow() > 0.5 for wow in self._contacts),
+            alpha, beta, phi, theta, alphadot, betadot, phidot, vt, z,
+            vn, ve, vd, u, v, w, udot, vdot, wdot, p, q, r, wn, we, wu,
+        )  # fmt: skip
+        state = self._state = _new_tuple(
+            AircraftState, (t_s, x, y, z, *values, wn, we, wu, _STATUSES[code], alpha_air, beta_air)
         )
-        if not math.isfinite(z + alpha + mu + airspeed):
-            return FlightStatus.NON_FINITE
-        if z <= 0.0 or (z < CONTACT_CHECK_M and any(wow() > 0.5 for wow in self._contacts)):
-            return FlightStatus.GROUND_CONTACT
-        if airspeed < MIN_AIRSPEED_MPS:
-            return FlightStatus.ZERO_SPEED
-        if not self._alpha_range[0] <= alpha <= self._alpha_range[1]:
-            return FlightStatus.STALL
-        if abs(mu) > MU_LIMIT_RAD:
-            return FlightStatus.LOSS_OF_CONTROL
-        return _FLYING
+        return state
 
     def _switch_ground_reactions(self, z_m: float) -> None:
         on = z_m < CONTACT_CHECK_M
@@ -785,64 +819,6 @@ class JSBSimGlider:
             return
         self._pressure_scale *= self._rho_target / rho_slugft3
         self._set_sea_level_pressure(self._sea_level_pressure * self._pressure_scale)
-
-    def _read_state(self) -> AircraftState:
-        """The full state after the last JSBSim step. Also refreshes the loops' measurements and
-        injects the wind at this state's position and time, which the next JSBSim step uses."""
-        (north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, rho,
-         vn, ve, vd, u, v, w, udot, vdot, wdot, p, q, r) = [get() for get in self._getters]  # fmt: skip
-        status = self._take_air(north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, rho)
-        x, y, z = self._position.tolist()
-        t_s = self._steps * self.dt_s
-        self._inject_wind(t_s)
-        wn, we, wu = self._wind
-
-        vn, ve, vd = vn * M_PER_FT, ve * M_PER_FT, vd * M_PER_FT
-        V_ft = math.sqrt(u * u + v * v + w * w)
-        V = V_ft * M_PER_FT
-        horizontal = math.hypot(vn, ve)
-        gamma = math.atan2(-vd, horizontal)
-        alpha_i = math.atan2(w, u)
-        beta_i = math.atan2(v, math.hypot(u, w))
-        # Earth-relative acceleration in body axes, a = d(uvw)/dt + omega x uvw; its down component.
-        ax, ay, az = udot + q * w - r * v, vdot + r * u - p * w, wdot + p * v - q * u
-        ct = math.cos(theta)
-        a_down = (-math.sin(theta) * ax + math.sin(phi) * ct * ay + math.cos(phi) * ct * az) * M_PER_FT
-        Vdot = (u * udot + v * vdot + w * wdot) / V_ft * M_PER_FT if V_ft > 0.0 else math.nan
-        gammadot = (vd * Vdot - a_down * V) / (V * horizontal) if horizontal > 0.0 else math.nan
-        mu_i = wind_axis_bank_rad(phi, theta, alpha_i, beta_i)
-
-        if status is _FLYING:
-            if not math.isfinite(V + gammadot + Vdot + mu_i):
-                status = FlightStatus.NON_FINITE
-            elif abs(gamma) > GAMMA_LIMIT_RAD:
-                status = FlightStatus.LOSS_OF_CONTROL
-        # Positional, in AircraftState's field order: a third faster than keywords on this hot path.
-        state = AircraftState(
-            t_s,
-            x,
-            y,
-            z,
-            V,
-            gamma,
-            math.atan2(ve, vn),
-            alpha_i,
-            beta_i,
-            mu_i,
-            -vd,
-            gammadot,
-            z + V * V / (2.0 * G_MPS2),
-            -vd + V * Vdot / G_MPS2,
-            math.sqrt((vn - wn) ** 2 + (ve - we) ** 2 + (vd + wu) ** 2),
-            wn,
-            we,
-            wu,
-            status,
-            alpha,
-            beta,
-        )
-        self._state = state
-        return state
 
 
 OPTIONS = (
@@ -864,6 +840,9 @@ def build(airframe: str, wind: WindField, options: Mapping[str, Any]) -> JSBSimG
 
 
 __all__ = [
+    "GAMMA_LIMIT_RAD",
+    "MIN_AIRSPEED_MPS",
+    "MU_LIMIT_RAD",
     "OPTIONS",
     "JSBSimAirframe",
     "JSBSimGlider",

@@ -469,17 +469,28 @@ class ThermalField:
         points = _points(position_m)
         base = self._ambient + self.noise_mps(t) if noise and self._has_noise else self._ambient
         if points.shape == (3,):
-            window = self._window_at(t)
             x, y, z = points.tolist()
-            wind = base.copy()
-            if window.n:
-                wind[2] += self._point_vertical(window, x, y, z, t)
-            return wind
+            return np.array(self._wind_at_point(x, y, z, t, base))
         flat = points.reshape(-1, 3)
         wind = np.empty_like(flat)
         wind[:] = base
         wind[:, 2] += self._vertical(flat, t)
         return wind.reshape(points.shape)
+
+    def wind_at_point(self, x_m: float, y_m: float, z_m: float, t_s: float) -> tuple[float, float, float]:
+        """:meth:`wind_at` at one point, in plain floats (what a backend asks at every step)."""
+        t = _check_time(t_s)
+        base = self._ambient + self.noise_mps(t) if self._has_noise else self._ambient
+        return self._wind_at_point(float(x_m), float(y_m), float(z_m), t, base)
+
+    def _wind_at_point(
+        self, x: float, y: float, z: float, t: float, base: NDArray[np.float64]
+    ) -> tuple[float, float, float]:
+        north, east, up = base.tolist()
+        window = self._window_at(t)
+        if window.n:
+            up += self._point_vertical(window, x, y, z, t)
+        return north, east, up
 
     def updraft_at(self, position_m: ArrayLike, t_s: float, *, noise: bool = True) -> NDArray[np.float64]:
         """The 'up' component of :meth:`wind_at`, shape ``position_m.shape[:-1]``."""

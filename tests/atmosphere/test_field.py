@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from soarlab.aircraft.base import WindField
+from soarlab.aircraft.base import CalmAir, UniformWind, WindField, point_wind
 from soarlab.atmosphere import allen
 from soarlab.atmosphere.field import Thermal, ThermalField, ThermalRanges
 from soarlab.errors import ParameterError
@@ -117,6 +117,29 @@ def test_single_point_and_batch_paths_agree() -> None:
         assert f.updraft_at(positions, float(t), noise=False) == pytest.approx(
             batch[:, 2], rel=1e-12, abs=1e-12
         )
+
+
+def test_one_point_query_is_wind_at_to_the_bit() -> None:
+    """``wind_at_point`` (what backends ask every step) is ``wind_at`` at that point, noise included."""
+    f = field(
+        n=10, noise_std_horizontal_mps=0.3, noise_std_vertical_mps=0.2, ambient_wind_mps=(1.0, -0.5, -0.1)
+    )
+    times = np.random.default_rng(6).uniform(0.0, 60.0, 300)
+    for p, t in zip(near_thermal_queries(f, times), times, strict=False):
+        assert f.wind_at_point(*p.tolist(), float(t)) == tuple(f.wind_at(p, float(t)).tolist())
+    assert point_wind(f) == f.wind_at_point
+    with pytest.raises(ParameterError, match="t_s"):
+        f.wind_at_point(0.0, 0.0, 100.0, -1.0)
+
+
+def test_point_wind_falls_back_to_wind_at() -> None:
+    class Sloped:
+        def wind_at(self, position_m, t_s):
+            return np.array([0.0, 0.1 * t_s, 0.01 * position_m[2]])
+
+    assert point_wind(Sloped())(0.0, 0.0, 300.0, 2.0) == (0.0, 0.2, 3.0)
+    assert point_wind(CalmAir())(1.0, 2.0, 3.0, 4.0) == (0.0, 0.0, 0.0)
+    assert point_wind(UniformWind(1.0, -2.0, 0.5))(1.0, 2.0, 3.0, 4.0) == (1.0, -2.0, 0.5)
 
 
 def test_shapes() -> None:
