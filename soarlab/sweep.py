@@ -214,9 +214,13 @@ def _retry(task: Task, retries: dict[Task, int], max_retries: int, error: BaseEx
 def _run_dask(
     call: Callable[[Task], Any], tasks: Sequence[Task], scheduler: Any, max_retries: int
 ) -> tuple[dict[Task, dict[str, Any]], dict[Task, int]]:
-    """Fly ``tasks`` on a Dask cluster (``scheduler``: an address or a ``distributed.Client``). A task
-    whose future errors for a reason other than a SoarlabError (a lost worker: KilledWorker, a closed
-    connection) is resubmitted and counted as a retry; one the scheduler reschedules by itself is not."""
+    """Fly ``tasks`` on a Dask cluster (``scheduler``: an address or a ``distributed.Client``).
+
+    Two kinds of retry are counted. A task whose future errors for a reason other than a SoarlabError (a
+    lost worker: KilledWorker, a closed connection) is resubmitted here. A task whose worker dies while
+    the scheduler may still reschedule it (``distributed.scheduler.allowed-failures``, 3 by default) is
+    re-run by the scheduler without the client seeing an error; the scheduler's count of such deaths
+    (``_scheduler_reruns``) is added."""
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -234,10 +238,12 @@ def _run_dask(
             fn, *args = call(task)
             futures[client.submit(fn, *args, pure=False)] = task
         pending = as_completed(list(futures))
+        done = {}
         for future in pending:
             task = futures.pop(future)
             try:
                 rows[task] = future.result()
+                done[task] = future
             except SoarlabError:
                 raise
             except Exception as error:
@@ -246,10 +252,28 @@ def _run_dask(
                 again = client.submit(fn, *args, pure=False)
                 futures[again] = task
                 pending.add(again)
+        reruns = _scheduler_reruns(client, [future.key for future in done.values()])
+        for task, future in done.items():
+            retries[task] += reruns.get(future.key, 0)
     finally:
         if client is not scheduler:
             client.close()
     return rows, retries
+
+
+def _scheduler_reruns(client: Any, keys: list[Any]) -> dict[Any, int]:
+    """How many workers died running each task (the scheduler's ``TaskState.suspicious``), for tasks
+    still held by the client; nothing where the scheduler does not answer (``run_on_scheduler``
+    refused, or a scheduler without that count), so those retries then go uncounted."""
+
+    def count(dask_scheduler: Any, keys: list[Any]) -> dict[Any, int]:
+        tasks = dask_scheduler.tasks
+        return {key: int(getattr(tasks.get(key), "suspicious", 0)) for key in keys if key in tasks}
+
+    try:
+        return client.run_on_scheduler(count, keys=keys)
+    except Exception:  # a secured or older scheduler: the count is only lost, not the sweep
+        return {}
 
 
 # -- the sweep ---------------------------------------------------------------------------------------------

@@ -161,3 +161,22 @@ def test_dask_lost_worker_is_resubmitted(sweep, one_worker_bytes, tmp_path, monk
     reference = read(one_worker_bytes, tmp_path)
     for column in reference.columns.drop("retries"):
         assert all(same(a, b) for a, b in zip(table[column], reference[column], strict=True)), column
+
+
+def test_dask_scheduler_reruns_are_counted(sweep, one_worker_bytes, tmp_path, monkeypatch):
+    """With Dask's default allowed-failures the scheduler re-runs the lost task itself and the client
+    sees no error: the table still counts the death, from the scheduler's own record of it."""
+    from distributed import Client, LocalCluster
+
+    fn = dying_rollout_fn(tmp_path / "helper", monkeypatch)
+    with (
+        LocalCluster(n_workers=2, processes=True, host="127.0.0.1", dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        table = run_sweep(sweep, executor="dask", scheduler=client, rollout_fn=fn).to_pandas()
+    assert (tmp_path / "helper" / "died").exists()
+    assert table["retries"].tolist()[3] == 1
+    assert table["retries"].sum() >= 1
+    reference = read(one_worker_bytes, tmp_path)
+    for column in reference.columns.drop("retries"):
+        assert all(same(a, b) for a, b in zip(table[column], reference[column], strict=True)), column
