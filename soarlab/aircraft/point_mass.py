@@ -40,6 +40,7 @@ from soarlab.aircraft.base import (
     InitialState,
     WindField,
     energy_height_m,
+    point_wind,
     wrap_angle_rad,
 )
 from soarlab.aircraft.integrators import get_integrator
@@ -245,6 +246,7 @@ class PointMassGlider:
             )
         self.airframe = airframe
         self.wind = wind
+        self._wind_at_point = point_wind(wind)
         self.isa = isa
         self.rho_kgpm3 = RHO_SEA_LEVEL_KGPM3 if rho_kgpm3 is None else check_positive("rho_kgpm3", rho_kgpm3)
         self.integrator = integrator
@@ -307,10 +309,10 @@ class PointMassGlider:
     def _rates_function(
         self, trig: tuple[float, ...]
     ) -> Callable[[float, Sequence[float]], tuple[float, ...]]:
-        wind_at, p, isa, rho = self.wind.wind_at, self._p, self.isa, self.rho_kgpm3
+        wind_at, p, isa, rho = self._wind_at_point, self._p, self.isa, self.rho_kgpm3
 
         def rates_of(t_s: float, x: Sequence[float]) -> tuple[float, ...]:
-            wn, we, wu = wind_at(np.array(x[:3]), t_s).tolist()
+            wn, we, wu = wind_at(x[0], x[1], x[2], t_s)
             density = isa_density_kgpm3(x[2]) if isa else rho
             return _rates(x[3], x[4], x[5], *trig, wn, we, wu, density, p)[:6]
 
@@ -323,7 +325,7 @@ class PointMassGlider:
         None (and nothing changed) if the state, wind or derivative there is not finite."""
         if not math.isfinite(sum(x)):
             return None
-        wn, we, wu = self.wind.wind_at(np.array(x[:3]), t_s).tolist()
+        wn, we, wu = self._wind_at_point(x[0], x[1], x[2], t_s)
         density = isa_density_kgpm3(x[2]) if self.isa else self.rho_kgpm3
         r = _rates(x[3], x[4], x[5], *trig, wn, we, wu, density, self._p)
         if not math.isfinite(sum(r) + wn + we + wu):
