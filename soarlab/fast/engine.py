@@ -38,6 +38,7 @@ from soarlab.control.q_learning import QLearningController, save_theta
 from soarlab.errors import ParameterError, SoarlabError
 from soarlab.fast import kernels
 from soarlab.fast.layout import (
+    ACTING_ROWS,
     ALPHA_MODES,
     ERRORS,
     LANE_COLUMNS,
@@ -372,7 +373,7 @@ class _Rollout:
             _stack(self.theta_rows, 1 + self.theta_size),
             columns=["t_s", *(f"theta_{i}" for i in range(self.theta_size))],
         )
-        logged = pd.DataFrame(_stack(self.summary_rows, len(SUMMARY_COLUMNS)), columns=SUMMARY_COLUMNS)
+        logged = _Columns(_stack(self.summary_rows, len(SUMMARY_COLUMNS)), SUMMARY_COLUMNS)
         summary = {
             "flight_status": status.value,
             "t_end_s": t_end,
@@ -399,6 +400,36 @@ class _Rollout:
             if self.thermal_rows is None
             else pd.DataFrame(self.thermal_rows, columns=sim.THERMAL_COLUMNS),
         )
+
+
+class _Columns:
+    """A log's named columns, read as ``summarise`` reads a DataFrame (``len``, ``in``,
+    ``[name].to_numpy()``): the same arrays without building one (a DataFrame costs about 1 ms per
+    roll-out, as much as flying a short one)."""
+
+    def __init__(self, rows: np.ndarray, names: Sequence[str]) -> None:
+        columns = np.ascontiguousarray(rows.T)  # each column contiguous, as a DataFrame holds it
+        self._columns = {name: _Column(columns[i]) for i, name in enumerate(names)}
+        self._len = len(rows)
+
+    def __len__(self) -> int:
+        return self._len
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._columns
+
+    def __getitem__(self, name: str) -> _Column:
+        return self._columns[name]
+
+
+class _Column:
+    __slots__ = ("_values",)
+
+    def __init__(self, values: np.ndarray) -> None:
+        self._values = values
+
+    def to_numpy(self) -> np.ndarray:
+        return self._values
 
 
 def _stack(chunks: list[np.ndarray], width: int) -> np.ndarray:
@@ -589,7 +620,7 @@ class _Batch:
         self.traj_n = np.zeros(K, dtype=np.int64)
         self.theta_n = np.zeros(K, dtype=np.int64)
         self.therm_n = np.zeros(K, dtype=np.int64)
-        self.acting = np.full((K, shape[0], 9), np.nan)  # kernels._vertical_mps: NaN, no instant yet
+        self.acting = np.full((K, len(ACTING_ROWS), shape[0]), np.nan)  # NaN: no instant asked yet
         self.F = np.zeros((K, 9, N_FEATURES))
         self.q = np.zeros((K, 9))
         self.eff = np.zeros((K, 6))

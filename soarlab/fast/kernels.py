@@ -56,6 +56,18 @@ from soarlab.aircraft.point_mass import (
 from soarlab.atmosphere.allen import _ROW_MIDPOINTS, CEILING_H, R2_FLOOR_M, SHAPE_TABLE
 from soarlab.atmosphere.field import _INTERVAL_EPS
 from soarlab.fast.layout import (
+    A_C,
+    A_INV_ZI,
+    A_LIFE,
+    A_PRESENT,
+    A_R,
+    A_R2BAR,
+    A_SWD,
+    A_WBAR,
+    A_WSTAR,
+    A_X,
+    A_Y,
+    A_ZI,
     ERR_COMMAND,
     ERR_INITIAL,
     ERR_NOISE,
@@ -63,6 +75,13 @@ from soarlab.fast.layout import (
     ERR_UNIFORMS,
     FLYING,
     GROUND_CONTACT,
+    H_COVER,
+    H_FLAG,
+    H_NEAR,
+    H_NUMER,
+    H_R2BAR,
+    H_SWD,
+    H_WBAR,
     HALF_LIFE,
     INV_ZI,
     LOSS_OF_CONTROL,
@@ -99,6 +118,8 @@ _CBRT_FACTOR = np.array(
     ]
 )
 """glibc s_cbrt.c's ``factor``: 2^(n/3) for n = -2..2, as C computes the quotients."""
+_CBRT_FACTOR_M2 = float(_CBRT_FACTOR[0])
+_CBRT_FACTOR_M1 = float(_CBRT_FACTOR[1])
 _NAN = math.nan
 _FAR = 4.0 * (1.0 + 1e-6)
 """``(r / r2)^2`` beyond which ``x = r / r2 >= 2`` holds after rounding (with a margin of 1e-6)."""
@@ -389,9 +410,156 @@ def _contribution(r: float, w_bar: float, r2bar: float, swd: float, we: float) -
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _refresh_lanes(lanes: np.ndarray, gen: np.ndarray, s, t: float, acting: np.ndarray) -> None:
+    """Move every lane's pointer to its generation at ``t`` and copy that generation's height constants
+    into ``acting`` (``A_INV_ZI``, ``A_ZI``, ``A_WSTAR``, ``A_PRESENT``); ``s.field_next_t_s`` becomes
+    the next birth or death, before which no lane changes."""
+    next_t = math.inf
+    present = 0
+    for lane in range(lanes.shape[0]):
+        g = gen[lane]
+        while lanes[lane, g, T_DEATH] <= t:
+            g += 1
+        gen[lane] = g
+        if lanes[lane, g, T_BIRTH] > t:
+            acting[A_PRESENT, lane] = 0.0
+            next_t = min(next_t, lanes[lane, g, T_BIRTH])
+            continue
+        present = 1
+        acting[A_PRESENT, lane] = 1.0
+        acting[A_INV_ZI, lane] = lanes[lane, g, INV_ZI]
+        acting[A_ZI, lane] = lanes[lane, g, ZI]
+        acting[A_WSTAR, lane] = lanes[lane, g, WSTAR]
+        next_t = min(next_t, lanes[lane, g, T_DEATH])
+    s.field_next_t_s = next_t
+    s.field_present = present
+    s.field_t_s = _NAN  # the life coefficients are due again
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _life_all(lanes: np.ndarray, gen: np.ndarray, t: float, acting: np.ndarray) -> None:
+    """``lifecycle._point_life`` and the drifted centre of every present lane at ``t`` (``A_LIFE``,
+    ``A_X``, ``A_Y``): RK4's k2 and k3, and its k4 and the new state, share them."""
+    for lane in range(lanes.shape[0]):
+        if acting[A_PRESENT, lane] == 0.0:
+            continue
+        g = gen[lane]
+        a = abs(t - lanes[lane, g, TMID])
+        c = 0.0
+        if not a > lanes[lane, g, HALF_LIFE]:
+            phase = a - lanes[lane, g, D]
+            # 0.5 + 0.5 cos(rate max(phase, 0)) is exactly 1 at maturity: no cosine needed there.
+            c = 0.5 + 0.5 * math.cos(lanes[lane, g, RATE] * phase) if phase > 0.0 else 1.0
+        acting[A_LIFE, lane] = c
+        acting[A_X, lane] = lanes[lane, g, XA] + lanes[lane, g, VX] * t
+        acting[A_Y, lane] = lanes[lane, g, YA] + lanes[lane, g, VY] * t
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sink_terms(c, w_bar, r2bar, swd, disc, dx, dy, alive) -> tuple[float, bool]:
+    """A lane's term of the sink's numerator (0 unless ``alive``) and whether the point may lie within
+    2 r2 of it (beyond that for certain, its contribution is exactly 0)."""
+    numerator = c * w_bar * (1.0 - swd) * disc
+    r2 = r2bar if r2bar > R2_FLOOR_M else R2_FLOOR_M
+    near = alive & (not dx * dx + dy * dy > _FAR * r2 * r2)
+    return (numerator if alive else 0.0), near
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _all_lanes(acting: np.ndarray, n: int, x: float, y: float, z: float, port: bool) -> int:
+    """Every lane at the point, branch-free so that the compiler runs the lanes side by side in vector
+    registers (each lane's arithmetic is unchanged): ``allen._point_heights``, ``pi r2bar^2`` (the
+    lane's term of the covered area, 0 where it does not act), its term of the sink's numerator and
+    whether the point is near it. Returns how many lanes ``_vertical_mps`` must redo one by one.
+
+    The cube root is ``_cbrt``'s port with C's quotient ``xe / 3`` taken as ``-floor(-xe / 3)``
+    (heights in (0, 0.9] have ``xe <= 0``) and the factor picked without a table; ``r2bar^2`` is
+    ``_square``'s ``x * x``. ``H_FLAG`` is 0 where the lane does not act (absent, or the height is
+    outside (0, 0.9]), 1 where the values stand, 2 where the square is undecided (about one lane in ten:
+    ``_square`` calls ``pow``), 3 where the cube root is not ported (no port, a subnormal height).
+    """
+    redo = 0
+    for i in range(n):
+        h = z * acting[A_INV_ZI, i]
+        bits = _bits(h)
+        biased = bits >> 52
+        xm = _from_bits((bits & _MANTISSA) | (1022 << 52))
+        xe = biased - 1022
+        u = 0.784932344976639262 - 0.145263899385486377 * xm
+        u = -1.83469277483613086 + u * xm
+        u = 2.44693122563534430 + u * xm
+        u = -2.11499494167371287 + u * xm
+        u = 1.50819193781584896 + u * xm
+        u = 0.354895765043919860 + u * xm
+        t2 = u * u * u
+        third = -(((-xe) * 43691) >> 17)  # -((-xe) // 3) for 0 <= -xe < 2^16
+        remainder = xe - 3 * third
+        factor = _CBRT_FACTOR_M2 if remainder == -2 else (_CBRT_FACTOR_M1 if remainder == -1 else 1.0)
+        ym = u * (t2 + 2.0 * xm) / (2.0 * t2 + xm) * factor
+        cb = ym * _from_bits((third + 1023) << 52)
+        w_bar = acting[A_WSTAR, i] * cb * (1.0 - 1.1 * h)
+        r2bar = 0.102 * cb * (1.0 - 0.25 * h) * acting[A_ZI, i]
+        swd = 2.5 * (h - 0.5)
+        swd = swd if swd > 0.0 else 0.0
+        square = r2bar * r2bar
+        error = _fma(r2bar, r2bar, -square)
+        square_bits = _bits(square)
+        square_biased = square_bits >> 52
+        exact = (
+            (52 < square_biased)
+            & (square_biased < 2047)
+            & ((square_bits & _MANTISSA) != 0)
+            & (abs(error) <= 0.45 * _from_bits((square_biased - 52) << 52))
+        )
+        disc = math.pi * square
+        acts = (acting[A_PRESENT, i] != 0.0) & (0.0 < h) & (h <= CEILING_H)
+        ported = port & (0 < biased) & (biased < 2047)
+        c = acting[A_LIFE, i]
+        numerator, near = _sink_terms(
+            c, w_bar, r2bar, swd, disc, x - acting[A_X, i], y - acting[A_Y, i], acts & (c > 0.0)
+        )
+        acting[H_WBAR, i] = w_bar
+        acting[H_R2BAR, i] = r2bar
+        acting[H_SWD, i] = swd
+        acting[H_COVER, i] = disc if acts else 0.0
+        acting[H_NUMER, i] = numerator
+        acting[H_NEAR, i] = 1.0 if near else 0.0
+        acting[H_FLAG, i] = (1.0 if ported & exact else 2.0 if ported else 3.0) if acts else 0.0
+        redo += acts & (not (ported & exact))
+    return redo
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _redo_lane(acting: np.ndarray, lane: int, x: float, y: float, z: float, two: float, port: bool) -> None:
+    """``_all_lanes`` for one lane with ``_square`` (``H_FLAG`` 2) or also ``_cbrt`` (3) themselves."""
+    if acting[H_FLAG, lane] == 2.0:
+        w_bar, r2bar, swd = acting[H_WBAR, lane], acting[H_R2BAR, lane], acting[H_SWD, lane]
+    else:
+        h = z * acting[A_INV_ZI, lane]
+        cb = _cbrt(h, port)
+        w_bar = acting[A_WSTAR, lane] * cb * (1.0 - 1.1 * h)
+        r2bar = 0.102 * cb * (1.0 - 0.25 * h) * acting[A_ZI, lane]
+        swd = 2.5 * (h - 0.5)
+        if not swd > 0.0:
+            swd = 0.0
+    disc = math.pi * _square(r2bar, two)
+    c = acting[A_LIFE, lane]
+    numerator, near = _sink_terms(
+        c, w_bar, r2bar, swd, disc, x - acting[A_X, lane], y - acting[A_Y, lane], c > 0.0
+    )
+    acting[H_WBAR, lane] = w_bar
+    acting[H_R2BAR, lane] = r2bar
+    acting[H_SWD, lane] = swd
+    acting[H_COVER, lane] = disc
+    acting[H_NUMER, lane] = numerator
+    acting[H_NEAR, lane] = 1.0 if near else 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _vertical_mps(
     lanes: np.ndarray,
     gen: np.ndarray,
+    s,
     area: float,
     x: float,
     y: float,
@@ -403,68 +571,47 @@ def _vertical_mps(
 ) -> tuple[bool, float]:
     """``ThermalField._point_vertical`` over the thermals present at ``t``: ``(any present, w)``.
 
-    Lanes are in the field's window order (scripted thermals, then the random slots), so the sums run
-    in the reference's order. ``acting`` (lanes x 9) is scratch: columns 0-4 collect the thermals that
-    act at the point, row by row; columns 5-8 keep, per lane, the last instant asked and the thermal's
-    life coefficient and centre then (NaN before the first).
+    Lanes are in the field's window order (scripted thermals, then the random slots), and the covered
+    area and the sink's numerator add their terms in that order, as the reference does; a lane that
+    does not act adds 0.0, which leaves those sums (never -0.0: every term is >= 0) unchanged.
+    ``acting`` (``layout.ACTING_ROWS`` x lanes) is scratch: rows ``A_C..A_SWD`` collect the thermals
+    that act at the point, one per column; per lane, the others keep its current generation
+    (``_refresh_lanes``), its life coefficient and centre at the last instant (``_life_all``) and its
+    values at the point (``_all_lanes``).
     """
+    if t >= s.field_next_t_s:
+        _refresh_lanes(lanes, gen, s, t, acting)
+    if t != s.field_t_s:
+        _life_all(lanes, gen, t, acting)
+        s.field_t_s = t
+    n_lanes = lanes.shape[0]
+    if _all_lanes(acting, n_lanes, x, y, z, cbrt_port != 0):
+        for lane in range(n_lanes):
+            if acting[H_FLAG, lane] > 1.0:
+                _redo_lane(acting, lane, x, y, z, two, cbrt_port)
     numerator = 0.0
     covered = 0.0
+    for lane in range(n_lanes):
+        covered += acting[H_COVER, lane]
+        numerator += acting[H_NUMER, lane]
     n_acting = 0
-    present = False
-    for lane in range(lanes.shape[0]):
-        g = gen[lane]
-        while lanes[lane, g, T_DEATH] <= t:
-            g += 1
-        gen[lane] = g
-        if lanes[lane, g, T_BIRTH] > t:
-            continue
-        present = True
-        h = z * lanes[lane, g, INV_ZI]
-        if not (0.0 < h <= CEILING_H):
-            continue
-        cb = _cbrt(h, cbrt_port)
-        w_bar = lanes[lane, g, WSTAR] * cb * (1.0 - 1.1 * h)
-        r2bar = 0.102 * cb * (1.0 - 0.25 * h) * lanes[lane, g, ZI]
-        swd = 2.5 * (h - 0.5)
-        if not swd > 0.0:
-            swd = 0.0
-        disc = math.pi * _square(r2bar, two)
-        covered += disc
-        if acting[lane, 5] == t:
-            # RK4's k2 and k3, and its k4 and the new state, are taken at one instant: same c, same centre.
-            c = acting[lane, 6]
-        else:
-            a = abs(t - lanes[lane, g, TMID])
-            c = 0.0
-            if not a > lanes[lane, g, HALF_LIFE]:
-                phase = a - lanes[lane, g, D]
-                # 0.5 + 0.5 cos(rate max(phase, 0)) is exactly 1 at maturity: no cosine needed there.
-                c = 0.5 + 0.5 * math.cos(lanes[lane, g, RATE] * phase) if phase > 0.0 else 1.0
-            acting[lane, 5] = t
-            acting[lane, 6] = c
-            acting[lane, 7] = lanes[lane, g, XA] + lanes[lane, g, VX] * t
-            acting[lane, 8] = lanes[lane, g, YA] + lanes[lane, g, VY] * t
-        if c > 0.0:
-            numerator += c * w_bar * (1.0 - swd) * disc
-            dx = x - acting[lane, 7]
-            dy = y - acting[lane, 8]
-            r2 = r2bar if r2bar > R2_FLOOR_M else R2_FLOOR_M
-            if dx * dx + dy * dy > _FAR * r2 * r2:
-                continue  # beyond 2 r2 for certain: its contribution is exactly 0
-            acting[n_acting, 0] = c
-            acting[n_acting, 1] = _hypot(dx, dy)
-            acting[n_acting, 2] = w_bar
-            acting[n_acting, 3] = r2bar
-            acting[n_acting, 4] = swd
+    for lane in range(n_lanes):
+        if acting[H_NEAR, lane] != 0.0:
+            acting[A_C, n_acting] = acting[A_LIFE, lane]
+            acting[A_R, n_acting] = _hypot(x - acting[A_X, lane], y - acting[A_Y, lane])
+            acting[A_WBAR, n_acting] = acting[H_WBAR, lane]
+            acting[A_R2BAR, n_acting] = acting[H_R2BAR, lane]
+            acting[A_SWD, n_acting] = acting[H_SWD, lane]
             n_acting += 1
     we = -numerator / (area - covered)
     if not we < 0.0:
         we = 0.0
     total = 0.0
     for i in range(n_acting):
-        total += acting[i, 0] * _contribution(acting[i, 1], acting[i, 2], acting[i, 3], acting[i, 4], we)
-    return present, we + total
+        total += acting[A_C, i] * _contribution(
+            acting[A_R, i], acting[A_WBAR, i], acting[A_R2BAR, i], acting[A_SWD, i], we
+        )
+    return s.field_present != 0, we + total
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -481,7 +628,7 @@ def _wind(p, s, lanes, gen, noise, noise_k0, x, y, z, t, acting) -> tuple[float,
         wn = wn + noise[row, 0]
         we = we + noise[row, 1]
         wu = wu + noise[row, 2]
-    present, w = _vertical_mps(lanes, gen, p.area_m2, x, y, z, t, acting, p.pow_two, p.cbrt_port)
+    present, w = _vertical_mps(lanes, gen, s, p.area_m2, x, y, z, t, acting, p.pow_two, p.cbrt_port)
     if present:
         wu += w
     return wn, we, wu
@@ -1080,7 +1227,8 @@ def _advance(
 ) -> None:  # fmt: skip
     """``sim.fly`` for one roll-out, for up to ``n_chunk`` control steps (the first call also resets).
 
-    ``acting`` (lanes x 9, see ``_vertical_mps``), ``F`` (9 x 15), ``q`` (9) and ``eff`` (6) are scratch.
+    ``acting`` (``layout.ACTING_ROWS`` x lanes, see ``_vertical_mps``), ``F`` (9 x 15), ``q`` (9) and
+    ``eff`` (6) are scratch.
     """
     if not s.started:
         s.started = 1

@@ -153,6 +153,11 @@ ROLLOUT: Final = np.dtype(
         # Exploration uniforms: next index and fill of the roll-out's row of the uniform buffer.
         ("u_next", _I),
         ("u_len", _I),
+        # Thermal lanes: the next birth or death (0 before the first look), whether any is present,
+        # the instant of the life coefficients in the field's scratch array.
+        ("field_next_t_s", _F),
+        ("field_present", _I),
+        ("field_t_s", _F),
     ]
 )
 
@@ -186,6 +191,16 @@ LANE_COLUMNS: Final = (
 )  # fmt: skip
 """One thermal generation: ``field._Window``'s per-thermal constants, then when it is present."""
 XA, YA, VX, VY, WSTAR, ZI, INV_ZI, TMID, HALF_LIFE, D, RATE, T_BIRTH, T_DEATH = range(len(LANE_COLUMNS))
+
+ACTING_ROWS: Final = (
+    "c", "r", "w_bar", "r2bar", "swd", "life", "x", "y", "inv_zi", "zi", "w_star", "present", "h_w_bar",
+    "h_r2bar", "h_swd", "h_flag", "h_cover", "h_numerator", "h_near",
+)  # fmt: skip
+"""Rows of the field's scratch array (rows x lanes, ``kernels._vertical_mps``): the thermals acting at
+the point asked, one per column; per lane, its life coefficient and centre at the last instant asked,
+its current generation's height constants, and its values at the point asked."""
+A_C, A_R, A_WBAR, A_R2BAR, A_SWD, A_LIFE, A_X, A_Y, A_INV_ZI, A_ZI, A_WSTAR, A_PRESENT = range(12)
+H_WBAR, H_R2BAR, H_SWD, H_FLAG, H_COVER, H_NUMER, H_NEAR = range(12, len(ACTING_ROWS))
 
 CONTROLLER_COLUMNS: Final = (
     "reward_mps", "measured_energy_rate_mps", "td_error", "updated", "theta_norm", "exploratory", "action",

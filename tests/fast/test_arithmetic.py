@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from soarlab import fast
 from soarlab.aircraft.base import wrap_angle_rad
 from soarlab.fast import engine, kernels
 
@@ -83,3 +84,45 @@ def test_q_values_and_theta_norms_are_numpys():
     flat = matrices.reshape(200, -1)
     norms = [np.linalg.norm(v) for v in flat]
     assert np.array_equal(np.sqrt(kernels.self_dot_many(dot, flat)), norms)
+
+
+def test_the_lanes_heights_side_by_side_are_allens_point_heights():
+    # kernels._all_lanes computes every lane's heights at once, with the cube root and the square
+    # rewritten branch-free; lanes it cannot settle are flagged for _vertical_mps to redo one by one.
+    from soarlab.atmosphere.allen import _point_heights
+    from soarlab.fast import layout
+
+    h = np.concatenate([RNG.uniform(0.0, 0.9, 20_000), [0.9, 0.9000000000000001, 1e-310, 0.0, -0.1, 1.5]])
+    acting = np.full((len(layout.ACTING_ROWS), len(h)), np.nan)
+    acting[layout.A_INV_ZI] = h  # at z = 1 m the height ratio is exactly h
+    acting[layout.A_ZI] = RNG.uniform(500.0, 3000.0, len(h))
+    acting[layout.A_WSTAR] = RNG.uniform(1.0, 4.0, len(h))
+    acting[layout.A_PRESENT] = 1.0
+    acting[layout.A_PRESENT, :10] = 0.0
+    acting[layout.A_LIFE] = 1.0
+    acting[layout.A_X] = acting[layout.A_Y] = 1e6
+    redo = kernels._all_lanes(acting, len(h), 0.0, 0.0, 1.0, True)
+    flag = acting[layout.H_FLAG]
+    acts = (acting[layout.A_PRESENT] == 1.0) & (h > 0.0) & (h <= 0.9)
+    assert np.array_equal(flag != 0.0, acts)
+    assert redo == np.sum(flag > 1.0) and np.sum(flag == 3.0) == 1  # the subnormal height
+    assert 0.05 < np.mean(flag[acts] == 2.0) < 0.2  # the undecided squares: _square calls pow there
+    for i in np.flatnonzero(flag == 1.0).tolist():
+        w_bar, r2bar, swd = _point_heights(
+            float(h[i]), float(acting[layout.A_WSTAR, i]), float(acting[layout.A_ZI, i])
+        )
+        assert (acting[layout.H_WBAR, i], acting[layout.H_R2BAR, i], acting[layout.H_SWD, i]) == (
+            w_bar,
+            r2bar,
+            swd,
+        )
+        assert acting[layout.H_COVER, i] == math.pi * r2bar**2
+    assert not np.any(acting[layout.H_NEAR])  # every centre is far away
+
+
+def test_lanes_without_the_cube_root_port_fly_the_same(lab, monkeypatch):
+    flown = lab.scenario("long_flight", "duration_s=2", "atmosphere.thermals.count=8")
+    ported = fast.fly_one(flown, keep_trajectory=True)
+    monkeypatch.setattr(engine, "_cbrt_port_exact", lambda: False)
+    unported = fast.fly_one(flown, keep_trajectory=True)
+    assert np.array_equal(ported.trajectory.to_numpy(), unported.trajectory.to_numpy(), equal_nan=True)

@@ -109,3 +109,16 @@ def test_lanes_hold_the_fields_thermals_at_every_time(lab):
         rows = table[lane, generation]
         assert np.array_equal(rows[:, XA] + rows[:, VX] * t, snapshot.x_m)  # field._Window's own formula
         assert np.array_equal(rows[:, YA] + table[lane, generation, VX + 1] * t, snapshot.y_m)
+
+
+def test_the_summary_reads_the_log_as_summarise_reads_a_data_frame():
+    # engine._Columns stands in for the DataFrame summarise reads; over more rows than numpy's reduction
+    # buffer (8192), so that a strided column summed in buffered chunks would show.
+    from soarlab.metrics import summarise
+
+    rows = np.random.default_rng(7).standard_normal((20_000, len(engine.SUMMARY_COLUMNS)))
+    rows[::3, engine.SUMMARY_COLUMNS.index("reward_mps")] = np.nan
+    expected = summarise(pd.DataFrame(rows, columns=engine.SUMMARY_COLUMNS))
+    actual = summarise(engine._Columns(rows, engine.SUMMARY_COLUMNS))
+    assert actual.keys() == expected.keys()
+    assert all(actual[k] == expected[k] or (np.isnan(actual[k]) and np.isnan(expected[k])) for k in expected)
