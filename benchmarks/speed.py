@@ -56,6 +56,7 @@ TARGETS = {
     "single": 1.0,
     "batch 50": 3.0,
     "batch 500": 10.0,
+    "jsbsim step": 0.5,
     "jsbsim loop": 0.5,
 }
 RSS_LIMIT_MB = 500.0
@@ -110,6 +111,28 @@ def bare_jsbsim(steps: int, airframe: str = "beeler_glider") -> Callable[[], int
         run = fdm.run
         for _ in range(steps):
             run()
+        return steps
+
+    return work
+
+
+def backend_steps(steps: int, airframe: str = "beeler_glider") -> Callable[[], int]:
+    """The JSBSim backend's full step (wind query and injection, inner loops, AircraftState) in still
+    air, one JSBSim step per step, from a reset at 2000 m (issue 4's measure; ``twin_check --speed``
+    times the same interleaved with bare run())."""
+    from soarlab.aircraft.base import CalmAir, Command, InitialState
+    from soarlab.aircraft.jsbsim_backend import build
+
+    aircraft = build(airframe, CalmAir(), {"dt_s": 0.001})
+    alpha = aircraft.airframe.best_glide_alpha_rad()
+    initial = InitialState(z_m=2000.0, V_mps=16.0, alpha_rad=alpha)
+    command = Command(alpha_rad=alpha)
+
+    def work() -> int:
+        aircraft.reset(initial)
+        step = aircraft.step
+        for _ in range(steps):
+            step(command, 0.001)
         return steps
 
     return work
@@ -308,6 +331,12 @@ def main(argv: list[str] | None = None) -> int:
     reference_us, fast_us = controller_us(repeat)
     rows.append(Row("controller decision + update, reference", reference_us, "us", note="ArenaGuard.act"))
     rows.append(Row("controller decision + update, fast", fast_us, "us", note="kernels._guard_act"))
+    add(
+        "JSBSim backend, full step (wind, loops, state)",
+        backend_steps(int(50_000 * scale)),
+        "jsbsim step",
+        note="issue 4: JSBSimGlider.step in still air, beeler_glider, 1 kHz",
+    )
     add(
         "JSBSim backend, full loop with the Q-learner",
         reference_loop(2.0 * scale, "jsbsim"),
