@@ -11,6 +11,9 @@ through ``soarlab.sim``).
 - ``run(scenario, out_dir) -> dict``: ``sim.run`` (the same run directory), returning the summary;
 - ``run_rollout(scenario, index, out_dir) -> dict``: ``soarlab.batch.run_rollout`` (same row).
 
+``point_field.CompiledField`` lends the compiled field to the other backends: ``soarlab.sim.build``
+gives the JSBSim backend the field's one-point wind through it (the same numbers, ten times faster).
+
 The first call compiles the kernels (about 30 s); numba caches them next to the sources
 (``soarlab/fast/__pycache__``), so later processes load them in about a second.
 """
