@@ -140,6 +140,7 @@ def backend_steps(steps: int, airframe: str = "beeler_glider") -> Callable[[], i
 
 def reference_loop(duration_s: float, backend: str | None = None) -> Callable[[], int]:
     flown = scenario(duration_s, backend=backend)
+    sim.build(flown)  # a JSBSim flight's compiled field: compiled, or loaded from numba's cache, untimed
 
     def work() -> int:
         flight = sim.build(flown)
