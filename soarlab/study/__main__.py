@@ -8,20 +8,38 @@ import sys
 import time
 from pathlib import Path
 
-from soarlab.study.criteria import cells, evaluate
+from soarlab.study.criteria import BASELINES, cells, evaluate
 from soarlab.study.sweep import Sweep, load_sweep, run_sweep
 
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "docs" / "results" / "learner"
 BASELINE_HZ = 100
 
 
+def baseline_names(sweep: Sweep) -> dict[str, str]:
+    """Condition -> the name of its baseline variant; on another platform than the point mass's
+    default, suffixed with the platform's values (``baseline_climb_rule_jsbsim``), so that its cached
+    cells do not replace the point-mass ones."""
+    suffix = "".join(f"_{value}" for value in sweep.platform.values())
+    return {cond: f"{name}{suffix}" for cond, name in BASELINES.items()}
+
+
 def baselines(sweep: Sweep) -> Sweep:
-    """The baselines flown from the same starts (at 100 Hz; their bank-rate limit is in deg/s)."""
+    """The baselines flown from the same starts on the sweep's platform (at 100 Hz; their bank-rate
+    limit is in deg/s)."""
+    names = baseline_names(sweep)
     variants = {}
     if "still_air" in sweep.conditions:
-        variants["baseline_straight"] = {"controller.type": "straight", "control_hz": BASELINE_HZ}
+        variants[names["still_air"]] = {
+            **sweep.platform,
+            "controller.type": "straight",
+            "control_hz": BASELINE_HZ,
+        }
     if {"young_thermal", "thermal_death"} & set(sweep.conditions):
-        variants["baseline_climb_rule"] = {"controller.type": "climb_rule", "control_hz": BASELINE_HZ}
+        variants[names["young_thermal"]] = {
+            **sweep.platform,
+            "controller.type": "climb_rule",
+            "control_hz": BASELINE_HZ,
+        }
     return Sweep(f"{sweep.id}_baselines", sweep.rollouts, sweep.conditions, variants)
 
 
@@ -47,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
         full = pd.concat([table, base], ignore_index=True)
         args.results_dir.mkdir(parents=True, exist_ok=True)
         cells(full).round(3).to_csv(args.results_dir / f"{sweep.id}_cells.csv", index=False)
-        criteria = evaluate(full)
+        criteria = evaluate(full, baseline_names(sweep))
         criteria.to_csv(args.results_dir / f"{sweep.id}_criteria.csv", index=False)
         log(f"{sweep.id}: written to {args.results_dir}")
         print(criteria.to_string(index=False), flush=True)

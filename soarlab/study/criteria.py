@@ -12,6 +12,7 @@ Means over roll-outs of each roll-out's mean; medians over roll-outs of each rol
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any, Final
 
 STILL_MU_DEG: Final = 5.0
@@ -53,9 +54,10 @@ def cells(table: Any) -> Any:
     return pd.DataFrame(out)
 
 
-def evaluate(table: Any) -> Any:
+def evaluate(table: Any, baselines: Mapping[str, str] = BASELINES) -> Any:
     """One row per non-baseline variant: the criteria's numbers, a flag per criterion and ``passes``
-    (NaN flags where a condition was not flown). ``table`` holds the variants' and baselines' rows."""
+    (NaN flags where a condition was not flown). ``table`` holds the variants' and baselines' rows;
+    ``baselines`` names each condition's baseline variant."""
     import pandas as pd
 
     def rows_of(variant: str, cond: str, n: int | None = None) -> Any:
@@ -70,7 +72,7 @@ def evaluate(table: Any) -> Any:
         flags = []
         still = rows_of(variant, "still_air")
         if len(still):
-            base = rows_of(BASELINES["still_air"], "still_air", len(still))
+            base = rows_of(baselines["still_air"], "still_air", len(still))
             row["still_mu_deg"] = float(still["mean_abs_mu_deg"].mean())
             row["still_sink_ratio"] = float(still["mean_sink_mps"].mean() / base["mean_sink_mps"].mean())
             flags += [
@@ -79,7 +81,7 @@ def evaluate(table: Any) -> Any:
             ]
         young = rows_of(variant, "young_thermal")
         if len(young):
-            base = rows_of(BASELINES["young_thermal"], "young_thermal", len(young))
+            base = rows_of(baselines["young_thermal"], "young_thermal", len(young))
             row["young_dz_median_m"] = float(young["altitude_change_m"].median())
             row["climb_rule_dz_median_m"] = float(base["altitude_change_m"].median())
             row["young_mu_in_lift_deg"] = float(young["mean_abs_mu_in_lift_deg"].mean())

@@ -11,6 +11,9 @@ A sweep file::
     grid:                  # optional: the product of the axes, appended as variants named
       axes: {horizon_s: [1, 10], controller.params.learning_rate: [0.01, 0.1]}   # h1_lr0.01, ...
 
+The base's platform keys (``backend`` and ``aircraft.*``) also apply to the baselines the driver flies
+(``Sweep.platform``), so a sweep on the JSBSim twin compares with baselines on the twin.
+
 A setting is a dotted scenario key (``controller.params.epsilon: 0.05``, ``backend: jsbsim``) or a
 shorthand, resolved after the dotted keys in this order:
 
@@ -56,6 +59,7 @@ BANK_RATE_DPS: Final = 3.0
 MAX_PHYSICS_DT_S: Final = 0.01
 SHORTHANDS: Final = ("control_hz", "bank_rate_dps", "horizon_s")
 SWEEP_KEYS: Final = ("id", "description", "rollouts", "conditions", "base", "variants", "grid")
+PLATFORM_KEYS: Final = ("backend", "aircraft.")
 
 
 @dataclass(frozen=True)
@@ -67,6 +71,8 @@ class Sweep:
     conditions: tuple[str, ...]
     variants: dict[str, dict[str, Any]] = field(default_factory=dict)
     description: str = ""
+    platform: dict[str, Any] = field(default_factory=dict)
+    """The base's backend and aircraft settings, which the baselines share."""
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -90,7 +96,8 @@ def load_sweep(path: str | Path) -> Sweep:
             variants[name] = {**base, **dict(zip(axes, values, strict=True))}
     if not variants:
         raise ScenarioError(f"{path}: no variants")
-    return Sweep(str(raw["id"]), rollouts, conditions, variants, str(raw.get("description", "")))
+    platform = {key: value for key, value in base.items() if key == "backend" or key.startswith("aircraft.")}
+    return Sweep(str(raw["id"]), rollouts, conditions, variants, str(raw.get("description", "")), platform)
 
 
 def _short(key: str) -> str:

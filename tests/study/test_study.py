@@ -104,3 +104,31 @@ def test_criteria_pass_and_fail_at_their_thresholds():
     assert bool(result.loc["good", "passes"]) and result.loc["good", "criteria_met"] == "5/5"
     assert not bool(result.loc["bad", "passes"]) and result.loc["bad", "criteria_met"] == "2/5"
     assert result.loc["good", "climb_rule_dz_median_m"] == pytest.approx(100.0)
+
+
+def test_a_sweep_on_the_twin_flies_its_baselines_on_the_twin_under_their_own_names():
+    """``backend`` in a sweep's base is a platform key: the baselines share it and are named apart, so
+    their cached cells never replace the point-mass ones; the criteria then read those baselines."""
+    from pathlib import Path
+
+    from soarlab.study.__main__ import baseline_names, baselines
+    from soarlab.study.sweep import load_sweep
+
+    sweeps = Path(__file__).resolve().parents[2] / "sweeps"
+    twin = load_sweep(sweeps / "best_jsbsim.yaml")
+    assert twin.platform == {"backend": "jsbsim"}
+    names = baseline_names(twin)
+    assert names["young_thermal"] == names["thermal_death"] == "baseline_climb_rule_jsbsim"
+    flown = baselines(twin).variants
+    assert set(flown) == {"baseline_straight_jsbsim", "baseline_climb_rule_jsbsim"}
+    assert variant_scenario("still_air", flown["baseline_straight_jsbsim"]).backend == "jsbsim"
+    point_mass = load_sweep(sweeps / "best.yaml")
+    assert point_mass.platform == {} and set(baselines(point_mass).variants) == {
+        "baseline_straight",
+        "baseline_climb_rule",
+    }
+    rows = _rows("baseline_climb_rule_jsbsim", "young_thermal", [90.0, 100.0, 110.0])
+    rows += _rows("v", "young_thermal", [40.0, 50.0, 60.0])
+    result = evaluate(pd.DataFrame(rows), names).set_index("variant")
+    assert result.loc["v", "climb_rule_dz_median_m"] == pytest.approx(100.0)
+    assert result.loc["v", "criteria_met"] == "2/2"
