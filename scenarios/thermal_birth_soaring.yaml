@@ -5,6 +5,10 @@
 # 100 m of a young thermal, 300 s), its median roll-out gains 47 m, but climb_rule gains 330 m from
 # the same starts, and the criterion needs half of that. (A faster sibling, 0.5 s horizon and
 # learning rate 0.1, gains 159 m but keeps 7.7 deg of bank after a death.)
+# On this scenario itself (the paper's narrow thermal, 100 s) it does not climb either: 20 roll-outs
+# lose a median 46.5 m (43-64 m; 0 climb), against 62.1 m for thermal_birth.yaml, with mean |mu| 7.4 deg
+# (`soarlab batch scenarios/thermal_birth_soaring.yaml --rollouts 20`, altitude_change_m). Its climb
+# shows in learner_young_thermal.yaml's wider, younger thermal (tests/study/test_soaring_regression.py).
 # Changes from thermal_birth.yaml, and why:
 # - control at 100 Hz (physics RK4 at the same 10 ms), increments 0.03 deg per step: the paper's
 #   3 deg/s bank-rate limit;
