@@ -1257,15 +1257,18 @@ def _advance(
             _physics_step(p, s, lanes, gen, noise, noise_k0, acting, True)
             if s.status != FLYING or s.error:
                 break
+        logged = False
         if s.status == FLYING and not s.error:
             _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms)
             if not s.error:
                 _record(p, s, theta, False, traj, traj_n, theta_log, theta_n, therm, therm_n)
+                logged = s.step % p.log_every == 0
                 if s.step < p.n_steps:
                     continue
-        # The flight is over (ended, failed or complete): sim.fly's final forced record.
+        # The flight is over (ended in its physics, failed or complete): sim.fly's final forced record,
+        # unless this step's state is already the log's last row.
         s.done = 1
-        if s.step % p.log_every:
+        if not logged:
             _record(p, s, theta, True, traj, traj_n, theta_log, theta_n, therm, therm_n)
         return
 

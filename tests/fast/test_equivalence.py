@@ -134,3 +134,14 @@ def test_reference_and_fast_agree_on_a_log_rate_that_does_not_divide_the_flight(
     traj, _ = _compare(lab, flown, tmp_path)
     assert len(traj) == 1234 // 20 + 2
     assert math.isclose(traj["t_s"].iloc[-1], 1.234, abs_tol=1e-9)
+
+
+def test_a_flight_that_lands_on_a_logged_step_still_logs_its_last_state(lab, tmp_path):
+    """From 3.411 m, 5 deg down, thermal_birth's glider touches the ground in control step 1800, a
+    multiple of its 20-step log interval: the step's row was not yet written when the physics ended it,
+    so sim.fly's final forced record must write it (the fast engine once skipped it)."""
+    flown = lab.scenario("thermal_birth", "duration_s=30", "initial.z_m=3.411", "initial.gamma_deg=-5")
+    traj, result = _compare(lab, flown, tmp_path)
+    assert result.status is FlightStatus.GROUND_CONTACT
+    assert result.control_steps == 1800 and 1800 % round(1 / (flown.logging.rate_hz * 0.001)) == 0
+    assert traj["t_s"].iloc[-1] == result.t_end_s and traj["z_m"].iloc[-1] <= 0.0
