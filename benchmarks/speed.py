@@ -163,6 +163,19 @@ def fast_batch(k: int, duration_s: float) -> Callable[[], int]:
     return work
 
 
+def fast_jsbsim(duration_s: float) -> Callable[[], int]:
+    flown = scenario(duration_s, backend="jsbsim")
+    fast.fly([scenario(0.01, backend="jsbsim")])  # load the JSBSim loop's kernels, untimed
+
+    def work() -> int:
+        (result,) = fast.fly([flown])
+        if result.error:
+            raise SystemExit(f"fast engine error: {result.error}")
+        return result.control_steps
+
+    return work
+
+
 def controller_us(repeat: int) -> tuple[float, float]:
     """Microseconds per decision plus update of the guarded Q-learner: the reference's ``act`` and the
     fast engine's ``_guard_act``, on states of a real flight."""
@@ -340,8 +353,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     add(
         "JSBSim backend, full loop with the Q-learner",
-        reference_loop(2.0 * scale, "jsbsim"),
+        fast_jsbsim(20.0 * scale),
         "jsbsim loop",
+        note="soarlab.fast (jsbsim_loop), beeler_glider, 1 kHz, end to end",
+    )
+    add(
+        "JSBSim backend, reference loop with the Q-learner",
+        reference_loop(2.0 * scale, "jsbsim"),
         note="soarlab.sim, build_aircraft('jsbsim', ...), beeler_glider",
     )
     if args.rss != "none":

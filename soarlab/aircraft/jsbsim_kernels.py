@@ -84,13 +84,13 @@ def new_work(
 
 
 def entry_point(dispatcher, *example_args):
-    """The compiled machine-code entry of ``dispatcher`` for the types of ``example_args``: calling it
-    skips the dispatcher's type matching, a third of a call's cost here (0.3 of 0.9 us for
-    ``read_out``). Only for callers whose argument types never vary; the dispatcher itself where numba
-    does not expose the entry."""
-    dispatcher(*example_args)  # compiles, or loads from numba's cache
+    """The compiled machine-code entry of ``dispatcher`` for the types of ``example_args`` (which it
+    does not run): calling it skips the dispatcher's type matching, a third of a call's cost here (0.3
+    of 0.9 us for ``read_out``). Only for callers whose argument types never vary; the dispatcher
+    itself where numba does not expose the entry."""
     try:
         signature = tuple(dispatcher.typeof_pyval(arg) for arg in example_args)
+        dispatcher.compile(signature)  # or load it from numba's cache
         return dispatcher.overloads[signature].entry_point
     except (AttributeError, KeyError):
         return dispatcher

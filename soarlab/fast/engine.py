@@ -36,7 +36,7 @@ from soarlab.control.alpha import AirRelativeAlpha, ConstantAlpha, GammadotDampi
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.q_learning import QLearningController, save_theta
 from soarlab.errors import ParameterError, SoarlabError
-from soarlab.fast import kernels
+from soarlab.fast import jsbsim_loop, kernels
 from soarlab.fast.layout import (
     ACTING_ROWS,
     ALPHA_MODES,
@@ -75,10 +75,11 @@ _ALPHA_MODE_OF: Final = {
 
 
 def unsupported_reason(scenario: Scenario) -> str | None:
-    """Why the fast engine cannot fly ``scenario`` (None if it can): it covers the point mass flown by
-    the Q-learner under the arena guard; everything else flies through ``soarlab.sim``."""
-    if scenario.backend != "pointmass":
-        return f"backend {scenario.backend!r} (the fast engine flies the point mass only)"
+    """Why the fast engine cannot fly ``scenario`` (None if it can): it covers the point mass and the
+    JSBSim backend (``jsbsim_loop``) flown by the Q-learner under the arena guard; everything else
+    flies through ``soarlab.sim``."""
+    if scenario.backend not in ("pointmass", "jsbsim"):
+        return f"backend {scenario.backend!r} (the fast engine flies the point mass and jsbsim only)"
     if scenario.controller.type != "qlearning":
         return f"controller {scenario.controller.type!r} (the fast engine flies the Q-learner only)"
     return None
@@ -140,15 +141,27 @@ def fly(
         )
         for k, scenario in enumerate(scenarios)
     ]
-    batch = _Batch(rollouts, chunk_steps)
-    spread = len(rollouts) > 1 if parallel is None else parallel
-    advance = kernels.advance_parallel if spread else kernels.advance_serial
-    while not batch.all_done():
-        batch.feed()
-        advance(*batch.kernel_arguments())
-        batch.drain()
+    # The point-mass roll-outs fly in lockstep; the JSBSim ones one after the other, each with its own
+    # JSBSim (jsbsim_loop), through the same batch arrays.
+    ends: list[tuple[np.void, np.ndarray] | None] = [None] * len(rollouts)
+    lockstep = [k for k, rollout in enumerate(rollouts) if not rollout.jsbsim]
+    if lockstep:
+        batch = _Batch([rollouts[k] for k in lockstep], chunk_steps)
+        spread = len(lockstep) > 1 if parallel is None else parallel
+        advance = kernels.advance_parallel if spread else kernels.advance_serial
+        while not batch.all_done():
+            batch.feed()
+            advance(*batch.kernel_arguments())
+            batch.drain()
+        for i, k in enumerate(lockstep):
+            ends[k] = (batch.st[i], batch.theta[i])
+    for k, rollout in enumerate(rollouts):
+        if rollout.jsbsim:
+            batch = _Batch([rollout], chunk_steps)
+            jsbsim_loop.fly(rollout, batch)
+            ends[k] = (batch.st[0], batch.theta[0])
     wall_s = (time.perf_counter() - started) / len(rollouts)
-    return [rollout.finish(batch.st[k], batch.theta[k], wall_s) for k, rollout in enumerate(rollouts)]
+    return [rollout.finish(*ends[k], wall_s) for k, rollout in enumerate(rollouts)]
 
 
 def fly_one(scenario: Scenario, **options: Any) -> FastResult:
@@ -273,11 +286,13 @@ class _Rollout:
         self.field: ThermalField = self.flight.field
         self.learner: QLearningController = self.flight.learner
         self.recorder = sim._Recorder(self.flight, None)
+        self.jsbsim = scenario.backend == "jsbsim"
         columns = sim.STATE_COLUMNS + sim.COMMAND_COLUMNS + self.recorder.controller_keys
-        if columns != TRAJECTORY_COLUMNS:
+        self.columns = TRAJECTORY_COLUMNS + (jsbsim_loop.BACKEND_COLUMNS if self.jsbsim else ())
+        if columns + self.recorder.backend_keys != self.columns:
             raise SoarlabError(
-                f"fast engine: the reference log columns {columns} differ from the kernels' "
-                f"{TRAJECTORY_COLUMNS}; soarlab/fast needs updating"
+                f"fast engine: the reference log columns {columns + self.recorder.backend_keys} differ "
+                f"from the kernels' {self.columns}; soarlab/fast needs updating"
             )
         self.theta_size = int(self.learner.theta.size)
         self.params = _params(self)
@@ -395,7 +410,7 @@ class _Rollout:
             theta_log=theta_log,
             trajectory=None
             if self.trajectory is None
-            else pd.DataFrame(_stack(self.trajectory, N_COLUMNS), columns=TRAJECTORY_COLUMNS),
+            else pd.DataFrame(_stack(self.trajectory, len(self.columns)), columns=self.columns),
             thermals=None
             if self.thermal_rows is None
             else pd.DataFrame(self.thermal_rows, columns=sim.THERMAL_COLUMNS),
@@ -436,22 +451,10 @@ def _stack(chunks: list[np.ndarray], width: int) -> np.ndarray:
     return np.concatenate(chunks) if chunks else np.empty((0, width))
 
 
-def _params(rollout: _Rollout) -> np.ndarray:
-    """The roll-out's ``layout.PARAMS`` record, read off the reference objects ``sim.build`` made."""
-    flight, scenario, learner = rollout.flight, rollout.scenario, rollout.learner
-    aircraft, guard, wind = flight.aircraft, flight.controller, rollout.field
-    if not isinstance(aircraft, PointMassGlider) or not isinstance(guard, ArenaGuard):
-        raise ParameterError("fast engine: expected a PointMassGlider flown under an ArenaGuard")
-    if aircraft.integrator not in ("rk4", "euler"):
-        raise ParameterError(f"fast engine: integrator {aircraft.integrator!r} is not transcribed")
-    policy = learner.alpha_policy
-    if type(policy) not in _ALPHA_MODE_OF:
-        raise ParameterError(f"fast engine: alpha policy {type(policy).__name__} is not transcribed")
-    af, config, timing, initial = aircraft.airframe, learner.config, scenario.timing, flight.initial
-    noise = scenario.atmosphere.noise
-    gains = config.scales().gains()
-    alpha0 = af.best_glide_alpha_rad() if initial.alpha_rad is None else initial.alpha_rad
-    values = {
+def _point_mass_values(aircraft: PointMassGlider) -> dict[str, float]:
+    """The point mass's part of ``layout.PARAMS`` (``point_mass._coefficients``, limits, density)."""
+    af = aircraft.airframe
+    return {
         "mass_kg": af.mass_kg,
         "wing_area_m2": af.wing_area_m2,
         "CLalpha_per_rad": af.CLalpha_per_rad,
@@ -467,6 +470,29 @@ def _params(rollout: _Rollout) -> np.ndarray:
         "rho_kgpm3": aircraft.rho_kgpm3,
         "isa": int(aircraft.isa),
         "rk4": int(aircraft.integrator == "rk4"),
+    }
+
+
+def _params(rollout: _Rollout) -> np.ndarray:
+    """The roll-out's ``layout.PARAMS`` record, read off the reference objects ``sim.build`` made."""
+    from soarlab.aircraft.jsbsim_backend import JSBSimGlider  # here: the backend imports the kernels
+
+    flight, scenario, learner = rollout.flight, rollout.scenario, rollout.learner
+    aircraft, guard, wind = flight.aircraft, flight.controller, rollout.field
+    point_mass = isinstance(aircraft, PointMassGlider)
+    if not (point_mass or isinstance(aircraft, JSBSimGlider)) or not isinstance(guard, ArenaGuard):
+        raise ParameterError("fast engine: expected a PointMassGlider or JSBSimGlider under an ArenaGuard")
+    if point_mass and aircraft.integrator not in ("rk4", "euler"):
+        raise ParameterError(f"fast engine: integrator {aircraft.integrator!r} is not transcribed")
+    policy = learner.alpha_policy
+    if type(policy) not in _ALPHA_MODE_OF:
+        raise ParameterError(f"fast engine: alpha policy {type(policy).__name__} is not transcribed")
+    af, config, timing, initial = aircraft.airframe, learner.config, scenario.timing, flight.initial
+    noise = scenario.atmosphere.noise
+    gains = config.scales().gains()
+    alpha0 = af.best_glide_alpha_rad() if initial.alpha_rad is None else initial.alpha_rad
+    values = _point_mass_values(aircraft) if point_mass else {}
+    values |= {
         "pow_two": 2.0,
         "cbrt_port": int(_cbrt_port_exact()),
         "physics_dt_s": timing.control_dt_s / timing.physics_substeps,
@@ -679,7 +705,7 @@ def _open_run_dir(rollout: _Rollout, out_dir: Path) -> dict[str, Any]:
     fmt = rollout.scenario.logging.format
     theta_columns = ("t_s", *(f"theta_{i}" for i in range(rollout.theta_size)))
     return {
-        "trajectory": runs.TableWriter(out_dir / "trajectory", TRAJECTORY_COLUMNS, fmt),
+        "trajectory": runs.TableWriter(out_dir / "trajectory", rollout.columns, fmt),
         "thermals": runs.TableWriter(out_dir / "thermals", sim.THERMAL_COLUMNS, fmt),
         "theta": runs.TableWriter(out_dir / "theta", theta_columns, fmt),
     }

@@ -74,9 +74,8 @@ def test_the_batch_row_is_the_reference_row(lab, tmp_path):
 
 
 def test_scenarios_it_does_not_cover_are_refused_by_name(lab):
-    jsbsim = lab.scenario("thermal_birth", backend="jsbsim")
     baseline = lab.scenario("baseline_climb_rule")
-    assert "jsbsim" in fast.unsupported_reason(jsbsim)
+    assert fast.unsupported_reason(lab.scenario("thermal_birth", backend="jsbsim")) is None
     assert "climb_rule" in fast.unsupported_reason(baseline)
     assert fast.unsupported_reason(lab.scenario("still_air")) is None
     with pytest.raises(ParameterError, match=r"baseline_climb_rule.*climb_rule"):

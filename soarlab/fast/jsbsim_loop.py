@@ -1,0 +1,343 @@
+"""The fast engine's JSBSim loop: ``soarlab.sim.fly`` with the JSBSim backend, everything but JSBSim
+compiled.
+
+JSBSim itself can only be called from Python, so Python keeps the JSBSim calls: per JSBSim step it sets
+the wind and the three surfaces, runs the step and reads the 24 properties the backend reads, and
+switches the backend's density hold and ground reactions as ``JSBSimGlider`` does. One compiled call,
+``_after_run``, then does the rest of that step as the reference does it, in its order: the field's
+wind at the new position (``kernels._wind``), the backend's measurements and state
+(``jsbsim_kernels``), and at the end of a control step the guarded Q-learner and the log
+(``kernels._guard_act``, ``kernels._record``), and the next step's surfaces. The arrays it works on
+lie in two flat buffers (``FLOAT_PARTS``, ``INT_PARTS``), so that a call passes two arrays, not twenty.
+
+It reproduces the reference to the bit (``tests/fast/test_jsbsim_loop.py``): the JSBSim calls are the
+same, and each compiled part is a tested transcription.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+import numpy as np
+from numba import njit
+
+from soarlab.aircraft import jsbsim_kernels as jk
+from soarlab.fast import kernels as fk
+from soarlab.fast.layout import (
+    FLYING,
+    GROUND_CONTACT,
+    LOSS_OF_CONTROL,
+    NON_FINITE,
+    STALL,
+    ZERO_SPEED,
+)
+from soarlab.units import FT_PER_M, M_PER_FT, RHO_KGPM3_PER_SLUG_FT3
+
+BACKEND_COLUMNS: Final = (
+    "mu_air_rad", "alpha_error_rad", "beta_error_rad", "mu_error_rad", "elevator_norm", "aileron_norm",
+    "rudder_norm", "rho_kgpm3",
+)  # fmt: skip
+"""``JSBSimGlider.log_fields``'s keys, in order: the log columns after the fast engine's own."""
+
+# Counters in ``Loop.ints``.
+I_J, I_NJS, I_SUB, I_SUBSTEPS, I_STEPS, I_NOISE_K0, I_CHUNK, I_MODE = range(8)
+N_INTS = 8
+# Floats in ``Loop.floats``: JSBSim's step, the origin of the local frame, the last density read.
+F_DT, F_X0, F_Y0, F_RHO = range(4)
+N_FLOATS = 4
+# What ``_after_run`` asks of the Python loop next.
+GO_ON, CHUNK_DONE, FLIGHT_DONE = range(3)
+_LAYOUT_STATUS = np.array([FLYING, NON_FINITE, GROUND_CONTACT, ZERO_SPEED, STALL, LOSS_OF_CONTROL])
+"""The fast engine's status code of each ``jsbsim_kernels`` status code."""
+
+FLOAT_PARTS: Final = (
+    ("theta", 1), ("phi_prev", 1), ("lanes", 3), ("noise", 2), ("uniforms", 1), ("traj", 2),
+    ("theta_log", 2), ("therm", 2), ("acting", 2), ("F", 2), ("q", 1), ("eff", 1), ("work", 1),
+    ("extra", 2), ("floats", 1),
+)  # fmt: skip
+INT_PARTS: Final = (("gen", 1), ("traj_n", 1), ("theta_n", 1), ("therm_n", 1), ("ints", 1))
+"""The roll-out's arrays (``engine._Batch``'s row of them, the backend's work array, the log's backend
+columns ``extra``, the counters), with their dimensions, as they lie in the two flat buffers the
+kernels get: one float64 and one int64 array instead of twenty arguments (a third of a call's cost).
+The int buffer starts with a header, four numbers a part (offset, shape), floats first."""
+_HEADER = 4 * (len(FLOAT_PARTS) + len(INT_PARTS))
+(THETA, PHI_PREV, LANES, NOISE, UNIFORMS, TRAJ, THETA_LOG, THERM, ACTING, F, Q, EFF, WORK, EXTRA,
+ FLOATS) = range(len(FLOAT_PARTS))  # fmt: skip
+GEN, TRAJ_N, THETA_N, THERM_N, INTS = range(len(FLOAT_PARTS), len(FLOAT_PARTS) + len(INT_PARTS))
+
+
+@njit(cache=True, inline="always")
+def _v1(buf, ib, part: int):
+    o = ib[4 * part]
+    return buf[o : o + ib[4 * part + 1]]
+
+
+@njit(cache=True, inline="always")
+def _v2(buf, ib, part: int):
+    o, n0, n1 = ib[4 * part], ib[4 * part + 1], ib[4 * part + 2]
+    return buf[o : o + n0 * n1].reshape((n0, n1))
+
+
+@njit(cache=True, inline="always")
+def _v3(buf, ib, part: int):
+    o, n0, n1, n2 = ib[4 * part], ib[4 * part + 1], ib[4 * part + 2], ib[4 * part + 3]
+    return buf[o : o + n0 * n1 * n2].reshape((n0, n1, n2))
+
+
+@njit(cache=True, inline="always")
+def _record(params, st, fb, ib, force: bool) -> None:
+    """``kernels._record`` and, for a new trajectory row, its backend columns (``log_fields``)."""
+    p, s = params[0], st[0]
+    traj_n = _v1(ib, ib, TRAJ_N)
+    before = traj_n[0]
+    fk._record(
+        p, s, _v1(fb, ib, THETA), force, _v2(fb, ib, TRAJ), traj_n, _v2(fb, ib, THETA_LOG),
+        _v1(ib, ib, THETA_N), _v2(fb, ib, THERM), _v1(ib, ib, THERM_N),
+    )  # fmt: skip
+    if traj_n[0] > before:
+        w, row = _v1(fb, ib, WORK), _v2(fb, ib, EXTRA)[before]
+        mu = w[jk.AIR + 2]
+        row[0] = mu
+        row[1] = w[jk.COMMAND] - w[jk.AIR]
+        row[2] = w[jk.COMMAND + 1] - w[jk.AIR + 1]
+        row[3] = jk._remainder(w[jk.COMMAND + 2] - mu, jk._TWO_PI)
+        row[4] = w[jk.SURFACES]
+        row[5] = w[jk.SURFACES + 1]
+        row[6] = w[jk.SURFACES + 2]
+        row[7] = _v1(fb, ib, FLOATS)[F_RHO] * RHO_KGPM3_PER_SLUG_FT3
+
+
+@njit(cache=True, inline="always")
+def _next_surfaces(st, fb, ib, mode: int) -> tuple[float, float, float]:
+    s = st[0]
+    return jk.loop_surfaces(
+        _v1(fb, ib, WORK), mode, s.cmd_alpha_rad, s.cmd_beta_rad, s.cmd_mu_rad, s.alpha_rad, s.beta_rad,
+        s.mu_rad,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _end(params, st, fb, ib) -> int:
+    """``sim.fly``'s end: the final forced record, unless the last record was of this very step."""
+    s = st[0]
+    s.done = 1
+    if _v1(ib, ib, INTS)[I_J] >= 0 or s.step % params[0].log_every:  # ended in its physics, or unlogged
+        _record(params, st, fb, ib, True)
+    return FLIGHT_DONE
+
+
+@njit(cache=True, inline="always")
+def _take_state(s, t, x, y, z, values, wn, we, wu, status, alpha_air, beta_air) -> None:
+    s.t_s = t
+    s.x_m = x
+    s.y_m = y
+    s.z_m = z
+    s.V_mps, s.gamma_rad, s.chi_rad, s.alpha_rad, s.beta_rad, s.mu_rad = values[:6]
+    s.zdot_mps, s.gammadot_radps, s.energy_height_m, s.energy_rate_mps, s.airspeed_mps = values[6:]
+    s.wind_north_mps = wn
+    s.wind_east_mps = we
+    s.wind_up_mps = wu
+    s.alpha_air_rad = alpha_air
+    s.beta_air_rad = beta_air
+    s.status = _LAYOUT_STATUS[status]
+
+
+@njit(cache=True, error_model="numpy")
+def begin(params, st, fb, ib, t, x, y, z, values, wn, we, wu, status, alpha_air, beta_air):
+    """After ``JSBSimGlider.reset``: its state into the roll-out, the guarded learner's reset and the
+    first log row; ``(elevator, aileron, rudder)`` for the first JSBSim step and whether to go on."""
+    p, s, ints = params[0], st[0], _v1(ib, ib, INTS)
+    _take_state(s, t, x, y, z, values, wn, we, wu, status, alpha_air, beta_air)
+    s.started = 1
+    s.step = 0
+    fk._guard_reset(
+        p, s, _v1(fb, ib, THETA), _v1(fb, ib, PHI_PREV), _v2(fb, ib, F), _v1(fb, ib, Q), _v1(fb, ib, EFF),
+        _v1(fb, ib, UNIFORMS),
+    )  # fmt: skip
+    _record(params, st, fb, ib, True)
+    if s.error or p.n_steps == 0:
+        s.done = 1
+        return 0.0, 0.0, 0.0, FLIGHT_DONE
+    s.step = 1
+    ints[I_J] = 0
+    ints[I_SUB] = 0
+    elevator, aileron, rudder = _next_surfaces(st, fb, ib, ints[I_MODE])
+    return elevator, aileron, rudder, GO_ON
+
+
+@njit(cache=True, error_model="numpy")
+def after_run(
+    params, st, fb, ib, touching, north, east, agl, alpha, beta, phi, theta, alphadot, betadot, phidot,
+    vt, rho, vn, ve, vd, u, v, w, udot, vdot, wdot, p_rate, q_rate, r_rate,
+):  # fmt: skip
+    """After one JSBSim step (JSBSim's reads, feet and radians): the rest of the reference's step.
+    Returns the wind to inject (ft/s north, east, down), the next surfaces and what to do next."""
+    p, s, ints, floats, work = params[0], st[0], _v1(ib, ib, INTS), _v1(fb, ib, FLOATS), _v1(fb, ib, WORK)
+    floats[F_RHO] = rho
+    ints[I_STEPS] += 1
+    ints[I_J] += 1
+    t = ints[I_STEPS] * floats[F_DT]
+    z = agl * M_PER_FT
+    x, y = floats[F_X0] + north * M_PER_FT, floats[F_Y0] + east * M_PER_FT
+    wn, we, wu = fk._wind(
+        p, s, _v3(fb, ib, LANES), _v1(ib, ib, GEN), _v2(fb, ib, NOISE), ints[I_NOISE_K0], x, y, z, t,
+        _v2(fb, ib, ACTING),
+    )  # fmt: skip
+    wind_ft = (wn * FT_PER_M, we * FT_PER_M, -wu * FT_PER_M)
+    if s.error:
+        s.done = 1
+        return wind_ft, (0.0, 0.0, 0.0), FLIGHT_DONE
+    if ints[I_J] < ints[I_NJS]:
+        status = jk._sense(work, touching, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, z)
+        if status == jk.FLYING:
+            return wind_ft, _next_surfaces(st, fb, ib, jk.KEEP), GO_ON
+    code, values, alpha_air, beta_air = jk.read_out(
+        work, touching, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, z,
+        vn, ve, vd, u, v, w, udot, vdot, wdot, p_rate, q_rate, r_rate, wn, we, wu,
+    )  # fmt: skip
+    _take_state(s, t, x, y, z, values, wn, we, wu, code, alpha_air, beta_air)
+    if code != jk.FLYING:
+        return wind_ft, (0.0, 0.0, 0.0), _end(params, st, fb, ib)
+    ints[I_J] = 0
+    ints[I_SUB] += 1
+    if ints[I_SUB] < ints[I_SUBSTEPS]:
+        return wind_ft, _next_surfaces(st, fb, ib, ints[I_MODE]), GO_ON
+    ints[I_SUB] = 0
+    ints[I_J] = -1  # between control steps: this one's physics is complete
+    fk._guard_act(
+        p, s, _v1(fb, ib, THETA), _v1(fb, ib, PHI_PREV), _v2(fb, ib, F), _v1(fb, ib, Q), _v1(fb, ib, EFF),
+        _v1(fb, ib, UNIFORMS),
+    )  # fmt: skip
+    if s.error:
+        s.done = 1
+        return wind_ft, (0.0, 0.0, 0.0), FLIGHT_DONE
+    _record(params, st, fb, ib, False)
+    if s.step >= p.n_steps:
+        return wind_ft, (0.0, 0.0, 0.0), _end(params, st, fb, ib)
+    s.step += 1
+    ints[I_J] = 0
+    surfaces = _next_surfaces(st, fb, ib, ints[I_MODE])
+    ints[I_CHUNK] -= 1
+    return wind_ft, surfaces, CHUNK_DONE if ints[I_CHUNK] <= 0 else GO_ON
+
+
+# ---------------------------------------------------------------------------------------------------
+# The Python side: JSBSim's calls, the backend's housekeeping, and the chunks' feed and drain.
+
+
+def _flatten(arrays: dict[str, np.ndarray], parts, dtype, header: int) -> tuple[np.ndarray, dict, list]:
+    """One buffer holding ``arrays`` in ``parts`` order (after ``header`` slots), the views into it that
+    replace them, and their header entries (offset, shape)."""
+    sizes = [arrays[name].size for name, _ in parts]
+    buffer = np.zeros(header + sum(sizes), dtype=dtype)
+    views, entries, offset = {}, [], header
+    for (name, ndim), size in zip(parts, sizes, strict=True):
+        source = arrays[name]
+        if source.ndim != ndim:
+            raise ValueError(f"jsbsim_loop: {name} has {source.ndim} dimensions, expected {ndim}")
+        view = buffer[offset : offset + size].reshape(source.shape)
+        view[...] = source
+        views[name] = view
+        entries.append((offset, *source.shape, *(0,) * (3 - ndim)))
+        offset += size
+    return buffer, views, entries
+
+
+def fly(rollout, batch) -> None:
+    """Fly ``rollout`` (an ``engine._Rollout`` of a JSBSim scenario) to its end on ``batch`` (its
+    one-roll-out ``engine._Batch``, whose arrays it moves into the kernels' buffers), its log going to
+    ``rollout.take_log`` chunk by chunk."""
+    from soarlab.aircraft.jsbsim_backend import CONTACT_CHECK_M
+    from soarlab.errors import BackendError
+
+    aircraft = rollout.flight.aircraft
+    timing = rollout.scenario.timing
+    state = aircraft.reset(rollout.flight.initial)
+    ints = np.zeros(N_INTS, dtype=np.int64)
+    ints[I_NJS] = aircraft._substeps(timing.control_dt_s / timing.physics_substeps)
+    ints[I_SUBSTEPS] = timing.physics_substeps
+    ints[I_MODE] = jk.SHIFT if aircraft._inertial else jk.SET
+    floats = np.zeros(N_FLOATS)
+    floats[F_DT] = aircraft.dt_s
+    floats[F_X0], floats[F_Y0] = aircraft._origin
+    floats[F_RHO] = aircraft._density()
+    rows = {name: getattr(batch, name)[0] for name in ("theta", "phi_prev", "lanes", "noise", "uniforms")}
+    rows |= {name: getattr(batch, name)[0] for name in ("traj", "theta_log", "therm", "acting", "F", "q")}
+    rows |= {"eff": batch.eff[0], "work": aircraft._work, "floats": floats, "gen": batch.gen[0], "ints": ints}
+    rows["extra"] = np.zeros((batch.traj.shape[1], len(BACKEND_COLUMNS)))
+    rows |= {name: getattr(batch, name) for name in ("traj_n", "theta_n", "therm_n")}
+    fb, views, float_entries = _flatten(rows, FLOAT_PARTS, np.float64, 0)
+    ib, int_views, int_entries = _flatten(rows, INT_PARTS, np.int64, _HEADER)
+    views |= int_views
+    ib[:_HEADER] = np.ravel(float_entries + int_entries)
+    # From here on the batch's, the backend's and this loop's arrays are the views into the buffers.
+    for name in ("theta", "phi_prev", "lanes", "noise", "uniforms", "traj", "theta_log", "therm", "acting"):
+        setattr(batch, name, views[name][np.newaxis])
+    for name in ("F", "q", "eff", "gen"):
+        setattr(batch, name, views[name][np.newaxis])
+    for name in ("traj_n", "theta_n", "therm_n"):
+        setattr(batch, name, views[name])
+    aircraft._work = views["work"]
+    ints, floats, extra = views["ints"], views["floats"], views["extra"]
+    params, st = batch.params, batch.st
+
+    def feed() -> None:
+        batch.feed()
+        ints[I_NOISE_K0] = batch.noise_k0[0]
+        ints[I_CHUNK] = batch.chunk_steps
+
+    def drain() -> None:
+        n = int(batch.traj_n[0])
+        rollout.consumed(int(st[0]["u_next"]))
+        rollout.take_log(
+            np.hstack([batch.traj[0, :n], extra[:n]]),
+            batch.theta_log[0, : batch.theta_n[0]],
+            batch.therm[0, : batch.therm_n[0]],
+        )
+
+    feed()
+    values = tuple(state[4:15])  # V_mps .. airspeed_mps, in AircraftState's order
+    wn, we, wu = state.wind_north_mps, state.wind_east_mps, state.wind_up_mps
+    *surfaces, go = begin(
+        params, st, fb, ib, state.t_s, state.x_m, state.y_m, state.z_m, values, wn, we, wu,
+        jk.STATUS_NAMES.index(state.status.name), state.alpha_air_rad, state.beta_air_rad,
+    )  # fmt: skip
+    wind = (wn * FT_PER_M, we * FT_PER_M, -wu * FT_PER_M)  # as reset injected it
+    set_north, set_east, set_down = aircraft._set_wind
+    set_elevator, set_aileron, set_rudder = aircraft._set_surfaces
+    run = aircraft.fdm.run
+    after = jk.entry_point(after_run, params, st, fb, ib, False, *(0.0,) * 24)
+    loop_get, state_get = aircraft._loop_getters, aircraft._state_getters
+    contacts, target = aircraft._contacts, aircraft._rho_target
+    while go != FLIGHT_DONE:
+        set_north(wind[0])
+        set_east(wind[1])
+        set_down(wind[2])
+        set_elevator(surfaces[0])
+        set_aileron(surfaces[1])
+        set_rudder(surfaces[2])
+        if not run():
+            raise BackendError("jsbsim: FGFDMExec.run() reported the simulation terminated")
+        g = loop_get
+        north, east, agl, alpha, beta, phi, theta = g[0](), g[1](), g[2](), g[3](), g[4](), g[5](), g[6]()
+        alphadot, betadot, phidot, vt, rho = g[7](), g[8](), g[9](), g[10](), g[11]()
+        g = state_get
+        vn, ve, vd, u, v, w = g[0](), g[1](), g[2](), g[3](), g[4](), g[5]()
+        udot, vdot, wdot, p, q, r = g[6](), g[7](), g[8](), g[9](), g[10](), g[11]()
+        # JSBSimGlider's housekeeping after every JSBSim step, as it does it.
+        if target is not None and abs(rho - target) > 1e-6 * target:
+            aircraft._hold_density(rho)
+        z = agl * M_PER_FT
+        low = z < CONTACT_CHECK_M
+        if low is not aircraft._ground_reactions_on:
+            aircraft._switch_ground_reactions(z)
+        wind, surfaces, go = after(
+            params, st, fb, ib, low and any(wow() > 0.5 for wow in contacts), north, east, agl, alpha,
+            beta, phi, theta, alphadot, betadot, phidot, vt, rho, vn, ve, vd, u, v, w, udot, vdot, wdot,
+            p, q, r,
+        )  # fmt: skip
+        if go == CHUNK_DONE:
+            drain()
+            feed()
+            go = GO_ON
+    drain()

@@ -1,0 +1,75 @@
+"""The fast engine's JSBSim loop (soarlab/fast/jsbsim_loop.py) reproduces ``soarlab.sim`` on the JSBSim
+backend for the same seeds: every log column (the backend's own included), the theta log, the thermal
+log and the summary, to 1e-9 (in fact to the bit), whatever the control rate, the substeps, the command
+frame, the airframe, the chunk length or the way the flight ends."""
+
+from __future__ import annotations
+
+from soarlab import batch, fast, runs
+from soarlab.aircraft.base import FlightStatus
+from soarlab.fast.jsbsim_loop import BACKEND_COLUMNS
+
+
+def _compare(lab, flown, tmp_path, **options):
+    traj, theta, summary = lab.reference_run(flown, tmp_path / "reference")
+    result = fast.fly_one(flown, keep_trajectory=True, keep_thermals=True, **options)
+    assert list(result.trajectory.columns[-len(BACKEND_COLUMNS) :]) == list(BACKEND_COLUMNS)
+    worst = lab.deviations(traj, result.trajectory)
+    assert max(worst.values()) == 0.0, {k: v for k, v in worst.items() if v > 0.0}
+    assert max(lab.deviations(theta, result.theta_log).values()) == 0.0
+    thermals = runs.read_table(tmp_path / "reference", "thermals")
+    assert max(lab.deviations(thermals, result.thermals).values()) == 0.0
+    lab.assert_same_summary(summary, result.summary)
+    return traj, result
+
+
+def test_the_paper_setting_at_1_khz(lab, tmp_path):
+    """thermal_birth on the twin: one JSBSim step per control step, noise, the learner at 1 kHz."""
+    flown = lab.scenario("thermal_birth", "duration_s=3", backend="jsbsim")
+    traj, result = _compare(lab, flown, tmp_path)
+    assert result.control_steps == 3000 and result.status is FlightStatus.FLYING
+    assert len(traj) == 3 * flown.logging.rate_hz + 1
+    assert traj["alpha_error_rad"].abs().max() > 0.0  # the loops were tracking something
+
+
+def test_100_hz_control_substeps_air_frame_exploration_and_small_chunks(lab, tmp_path):
+    """Ten JSBSim steps per control step in two physics substeps, the air-relative command frame, 30 %
+    exploration, and chunks of 7 control steps (the noise and exploration buffers refilled often)."""
+    flown = lab.scenario(
+        "learner_young_thermal",
+        "duration_s=6",
+        "timing.control_dt_s=0.01",
+        "timing.physics_substeps=2",
+        "aircraft.options.command_frame=air",
+        "controller.params.epsilon=0.3",
+        backend="jsbsim",
+    )
+    _, result = _compare(lab, flown, tmp_path, chunk_steps=7)
+    assert result.control_steps == 600
+    assert 0.2 < result.trajectory["exploratory"].mean() < 0.4
+
+
+def test_a_flight_that_ends_on_the_ground(lab, tmp_path):
+    flown = lab.scenario(
+        "thermal_birth", "duration_s=30", "initial.z_m=8", "initial.gamma_deg=-5", backend="jsbsim"
+    )
+    traj, result = _compare(lab, flown, tmp_path)
+    assert result.status is FlightStatus.GROUND_CONTACT and result.t_end_s < 30.0
+    assert traj["t_s"].iloc[-1] == result.t_end_s  # the final state was logged
+
+
+def test_the_bundled_full_size_glider(lab, tmp_path):
+    flown = lab.scenario("sgs126_thermal_birth", "duration_s=3")
+    assert flown.backend == "jsbsim"
+    _compare(lab, flown, tmp_path)
+
+
+def test_the_batch_row_is_the_reference_row(lab, tmp_path):
+    flown = lab.scenario("thermal_birth", "duration_s=1", backend="jsbsim")
+    assert batch.default_rollout_fn(flown) is fast.run_rollout
+    (tmp_path / "ref").mkdir()
+    (tmp_path / "fast").mkdir()
+    expected = batch.run_rollout(flown, 3, tmp_path / "ref")
+    actual = fast.run_rollout(flown, 3, tmp_path / "fast")
+    assert actual["seed"] == expected["seed"] == batch.rollout_seed(flown.seed, 3)
+    lab.assert_same_summary(expected, actual)
