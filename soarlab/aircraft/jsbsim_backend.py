@@ -774,14 +774,12 @@ class JSBSimGlider:
     def _read_state(self) -> AircraftState:
         """``_sense`` after the last JSBSim step of ``step``, and the full state. (``_housekeeping`` and
         ``_inject_wind`` inlined: this runs at every step, and each call costs 3 % of it.)"""
-        get = self._loop_getters
-        north, east, agl, alpha, beta = get[0](), get[1](), get[2](), get[3](), get[4]()
-        phi, theta, alphadot, betadot, phidot, vt, rho = (
-            get[5](), get[6](), get[7](), get[8](), get[9](), get[10](), get[11](),
-        )  # fmt: skip
-        get = self._state_getters
-        vn, ve, vd, u, v, w = get[0](), get[1](), get[2](), get[3](), get[4](), get[5]()
-        udot, vdot, wdot, p, q, r = get[6](), get[7](), get[8](), get[9](), get[10](), get[11]()
+        g0, g1, g2, g3, g4, g5, g6, g7, g8, g9, g10, g11 = self._loop_getters
+        north, east, agl, alpha, beta, phi, theta = g0(), g1(), g2(), g3(), g4(), g5(), g6()
+        alphadot, betadot, phidot, vt, rho = g7(), g8(), g9(), g10(), g11()
+        g0, g1, g2, g3, g4, g5, g6, g7, g8, g9, g10, g11 = self._state_getters
+        vn, ve, vd, u, v, w = g0(), g1(), g2(), g3(), g4(), g5()
+        udot, vdot, wdot, p, q, r = g6(), g7(), g8(), g9(), g10(), g11()
         target = self._rho_target
         if target is not None and abs(rho - target) > 1e-6 * target:
             self._hold_density(rho)

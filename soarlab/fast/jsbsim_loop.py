@@ -171,7 +171,8 @@ def after_run(
     vt, rho, vn, ve, vd, u, v, w, udot, vdot, wdot, p_rate, q_rate, r_rate,
 ):  # fmt: skip
     """After one JSBSim step (JSBSim's reads, feet and radians): the rest of the reference's step.
-    Returns the wind to inject (ft/s north, east, down), the next surfaces and what to do next."""
+    Returns the wind to inject (ft/s north, east, down), the next surfaces (elevator, aileron, rudder)
+    and what to do next, as one flat tuple (three nested ones cost a tenth of a microsecond more)."""
     p, s, ints, floats, work = params[0], st[0], _v1(ib, ib, INTS), _v1(fb, ib, FLOATS), _v1(fb, ib, WORK)
     floats[F_RHO] = rho
     ints[I_STEPS] += 1
@@ -183,25 +184,27 @@ def after_run(
         p, s, _v3(fb, ib, LANES), _v1(ib, ib, GEN), _v2(fb, ib, NOISE), ints[I_NOISE_K0], x, y, z, t,
         _v2(fb, ib, ACTING),
     )  # fmt: skip
-    wind_ft = (wn * FT_PER_M, we * FT_PER_M, -wu * FT_PER_M)
+    n_ft, e_ft, d_ft = wn * FT_PER_M, we * FT_PER_M, -wu * FT_PER_M
     if s.error:
         s.done = 1
-        return wind_ft, (0.0, 0.0, 0.0), FLIGHT_DONE
+        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, FLIGHT_DONE
     if ints[I_J] < ints[I_NJS]:
         status = jk._sense(work, touching, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, z)
         if status == jk.FLYING:
-            return wind_ft, _next_surfaces(st, fb, ib, jk.KEEP), GO_ON
+            elevator, aileron, rudder = _next_surfaces(st, fb, ib, jk.KEEP)
+            return n_ft, e_ft, d_ft, elevator, aileron, rudder, GO_ON
     code, values, alpha_air, beta_air = jk.read_out(
         work, touching, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, z,
         vn, ve, vd, u, v, w, udot, vdot, wdot, p_rate, q_rate, r_rate, wn, we, wu,
     )  # fmt: skip
     _take_state(s, t, x, y, z, values, wn, we, wu, code, alpha_air, beta_air)
     if code != jk.FLYING:
-        return wind_ft, (0.0, 0.0, 0.0), _end(params, st, fb, ib)
+        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib)
     ints[I_J] = 0
     ints[I_SUB] += 1
     if ints[I_SUB] < ints[I_SUBSTEPS]:
-        return wind_ft, _next_surfaces(st, fb, ib, ints[I_MODE]), GO_ON
+        elevator, aileron, rudder = _next_surfaces(st, fb, ib, ints[I_MODE])
+        return n_ft, e_ft, d_ft, elevator, aileron, rudder, GO_ON
     ints[I_SUB] = 0
     ints[I_J] = -1  # between control steps: this one's physics is complete
     fk._guard_act(
@@ -210,15 +213,15 @@ def after_run(
     )  # fmt: skip
     if s.error:
         s.done = 1
-        return wind_ft, (0.0, 0.0, 0.0), FLIGHT_DONE
+        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, FLIGHT_DONE
     _record(params, st, fb, ib, False)
     if s.step >= p.n_steps:
-        return wind_ft, (0.0, 0.0, 0.0), _end(params, st, fb, ib)
+        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib)
     s.step += 1
     ints[I_J] = 0
-    surfaces = _next_surfaces(st, fb, ib, ints[I_MODE])
+    elevator, aileron, rudder = _next_surfaces(st, fb, ib, ints[I_MODE])
     ints[I_CHUNK] -= 1
-    return wind_ft, surfaces, CHUNK_DONE if ints[I_CHUNK] <= 0 else GO_ON
+    return n_ft, e_ft, d_ft, elevator, aileron, rudder, CHUNK_DONE if ints[I_CHUNK] <= 0 else GO_ON
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -307,31 +310,34 @@ def fly(rollout, batch) -> None:
     set_elevator, set_aileron, set_rudder = aircraft._set_surfaces
     run = aircraft.fdm.run
     after = jk.entry_point(after_run, params, st, fb, ib, False, *(0.0,) * 24)
-    loop_get, state_get = aircraft._loop_getters, aircraft._state_getters
+    # The 24 getters as locals: a tuple index per call is 4 % of a step here.
+    g0, g1, g2, g3, g4, g5, g6, g7, g8, g9, g10, g11 = aircraft._loop_getters
+    h0, h1, h2, h3, h4, h5, h6, h7, h8, h9, h10, h11 = aircraft._state_getters
     contacts, target = aircraft._contacts, aircraft._rho_target
+    tolerance = 0.0 if target is None else 1e-6 * target
+    wn_ft, we_ft, wd_ft = wind
+    elevator, aileron, rudder = surfaces
     while go != FLIGHT_DONE:
-        set_north(wind[0])
-        set_east(wind[1])
-        set_down(wind[2])
-        set_elevator(surfaces[0])
-        set_aileron(surfaces[1])
-        set_rudder(surfaces[2])
+        set_north(wn_ft)
+        set_east(we_ft)
+        set_down(wd_ft)
+        set_elevator(elevator)
+        set_aileron(aileron)
+        set_rudder(rudder)
         if not run():
             raise BackendError("jsbsim: FGFDMExec.run() reported the simulation terminated")
-        g = loop_get
-        north, east, agl, alpha, beta, phi, theta = g[0](), g[1](), g[2](), g[3](), g[4](), g[5](), g[6]()
-        alphadot, betadot, phidot, vt, rho = g[7](), g[8](), g[9](), g[10](), g[11]()
-        g = state_get
-        vn, ve, vd, u, v, w = g[0](), g[1](), g[2](), g[3](), g[4](), g[5]()
-        udot, vdot, wdot, p, q, r = g[6](), g[7](), g[8](), g[9](), g[10](), g[11]()
+        north, east, agl, alpha, beta, phi, theta = g0(), g1(), g2(), g3(), g4(), g5(), g6()
+        alphadot, betadot, phidot, vt, rho = g7(), g8(), g9(), g10(), g11()
+        vn, ve, vd, u, v, w = h0(), h1(), h2(), h3(), h4(), h5()
+        udot, vdot, wdot, p, q, r = h6(), h7(), h8(), h9(), h10(), h11()
         # JSBSimGlider's housekeeping after every JSBSim step, as it does it.
-        if target is not None and abs(rho - target) > 1e-6 * target:
+        if target is not None and abs(rho - target) > tolerance:
             aircraft._hold_density(rho)
         z = agl * M_PER_FT
         low = z < CONTACT_CHECK_M
         if low is not aircraft._ground_reactions_on:
             aircraft._switch_ground_reactions(z)
-        wind, surfaces, go = after(
+        wn_ft, we_ft, wd_ft, elevator, aileron, rudder, go = after(
             params, st, fb, ib, low and any(wow() > 0.5 for wow in contacts), north, east, agl, alpha,
             beta, phi, theta, alphadot, betadot, phidot, vt, rho, vn, ve, vd, u, v, w, udot, vdot, wdot,
             p, q, r,
