@@ -59,3 +59,14 @@ def test_the_shipped_variant_scenario_flies_the_tested_learner():
     assert shipped.controller.params == tested.controller.params
     assert shipped.controller.alpha == tested.controller.alpha
     assert shipped.timing == tested.timing
+
+
+def test_the_shipped_young_thermal_variant_is_the_tested_cell():
+    """``scenarios/learner_young_thermal_soaring.yaml`` is the study's young-thermal cell of the variant,
+    key for key but its name: ``soarlab batch`` on it flies the 20 roll-outs tested above."""
+    from soarlab.scenario.load import scenario_to_dict
+
+    tested = scenario_to_dict(variant_scenario("young_thermal", _variant_settings()))
+    shipped = scenario_to_dict(load_scenario(SCENARIO_DIR / "learner_young_thermal_soaring.yaml"))
+    differing = {key for key in tested if tested[key] != shipped[key]}
+    assert differing == {"id", "description"} and set(tested) == set(shipped)
