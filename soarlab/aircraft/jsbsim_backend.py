@@ -53,7 +53,7 @@ import numpy as np
 import yaml
 
 from soarlab.aircraft.airframes import get_airframe
-from soarlab.aircraft.autopilot import InnerLoopParams, InnerLoops, LoopGains
+from soarlab.aircraft.autopilot import InnerLoopParams, LoopGains
 from soarlab.aircraft.base import (
     AircraftState,
     Command,
@@ -66,6 +66,7 @@ from soarlab.aircraft.jsbsim_kernels import (
     AIR,
     COMMAND,
     GAMMA_LIMIT_RAD,
+    INTEGRAL,
     KEEP,
     MIN_AIRSPEED_MPS,
     MU_LIMIT_RAD,
@@ -73,6 +74,7 @@ from soarlab.aircraft.jsbsim_kernels import (
     SHIFT,
     STATUS_NAMES,
     SURFACES,
+    TARGET,
     entry_point,
     loop_surfaces,
     new_work,
@@ -94,11 +96,11 @@ PARAMETER_FILE = "soarlab.yaml"
 _FLYING = FlightStatus.FLYING
 _STATUSES = tuple(FlightStatus[name] for name in STATUS_NAMES)
 """FlightStatus by ``jsbsim_kernels`` status code."""
+"""The hot path compares with this: looking a member up on its Enum class costs about 0.2 us in Python
+3.11 (three times a step, 3 % of it)."""
 _new_tuple = tuple.__new__
 """Builds the AircraftState from a complete tuple of its fields without NamedTuple's Python-level
 ``__new__`` (a quarter of the state's cost)."""
-"""The hot path compares with this: looking a member up on its Enum class costs about 0.2 us in Python
-3.11 (three times a step, 3 % of it)."""
 CONTACT_CHECK_M = 30.0
 """Below this height (larger than any airframe) JSBSim's ground reactions run and the contact points'
 weight-on-wheels flags are read; above it they cannot touch and the model is switched off (it costs
@@ -547,8 +549,7 @@ class JSBSimGlider:
         self.isa = isa
         self.rho_kgpm3 = RHO_SEA_LEVEL_KGPM3 if rho_kgpm3 is None else check_positive("rho_kgpm3", rho_kgpm3)
         self._rho_target = None if isa else self.rho_kgpm3 / RHO_KGPM3_PER_SLUG_FT3
-        self.loops = InnerLoops(airframe.loops)
-        self.loops.hold_airspeed(airspeed_hold_mps)
+        self._airspeed_target = None
         self.fdm, manager = _new_fdm(airframe, self.dt_s)
         self._loop_getters = tuple(manager.get_node(name).get_double_value for name in LOOP_READS)
         self._state_getters = tuple(manager.get_node(name).get_double_value for name in STATE_READS)
@@ -569,7 +570,8 @@ class JSBSimGlider:
         )
         self._set_surfaces = tuple(self._w[key].set_double_value for key in ("elevator", "aileron", "rudder"))
         self._alpha_range = (airframe.alpha_min_rad, airframe.alpha_max_rad)
-        self._work = new_work(airframe.loops, self.loops.airspeed_target_mps, self.dt_s, self._alpha_range)
+        self._work = new_work(airframe.loops, None, self.dt_s, self._alpha_range)
+        self.hold_airspeed(airspeed_hold_mps)
         self._wind_at_point = point_wind(wind)
         floats = (0.0,) * 24
         self._loop_surfaces = entry_point(loop_surfaces, self._work, SHIFT, *floats[:6])
@@ -631,10 +633,7 @@ class JSBSimGlider:
         self._steps = 0
         # The loops from their parameters (an airspeed hold set on ``loops`` since takes effect here),
         # integrals zero, tracking the initial attitude from the trim elevator.
-        self.loops.reset()
-        work = self._work = new_work(
-            self.airframe.loops, self.loops.airspeed_target_mps, self.dt_s, self._alpha_range
-        )
+        work = self._work = new_work(self.airframe.loops, self._airspeed_target, self.dt_s, self._alpha_range)
         loops = self.airframe.loops
         work[COMMAND : COMMAND + 3] = (alpha, initial.beta_rad, initial.mu_rad)
         work[SURFACES] = loops.elevator_trim_offset + loops.elevator_trim_per_rad * alpha
@@ -698,6 +697,20 @@ class JSBSimGlider:
                 raise BackendError("jsbsim: FGFDMExec.run() reported the simulation terminated")
             self._steps += 1
         return self._read_state()
+
+    @property
+    def airspeed_target_mps(self) -> float | None:
+        """The airspeed the elevator holds (None: it holds the commanded alpha)."""
+        return self._airspeed_target
+
+    def hold_airspeed(self, target_mps: float | None) -> None:
+        """Hold ``target_mps`` with the elevator from the next step on (the commanded alpha becomes its
+        feed-forward), or stop (None); the airspeed loop's integral restarts from zero, as
+        ``InnerLoops.hold_airspeed`` does."""
+        target = None if target_mps is None else check_positive("airspeed_target_mps", target_mps)
+        self._airspeed_target = target
+        self._work[TARGET] = math.nan if target is None else target
+        self._work[INTEGRAL + 0] = 0.0  # the airspeed loop: the first of the four
 
     def log_fields(self) -> dict[str, float]:
         """What the loops track beyond the AircraftState (whose ``alpha_air_rad``/``beta_air_rad`` are

@@ -49,6 +49,8 @@ STATUS_NAMES = ("FLYING", "NON_FINITE", "GROUND_CONTACT", "ZERO_SPEED", "STALL",
 _LOOP_ORDER = ("airspeed", "alpha", "mu", "beta")
 _GAIN_FIELDS = ("kp", "ki", "kd", "output_limit", "integrator_limit", "integrate_within")
 _TRIM_OFFSET, _TRIM_PER_RAD, _AILERON_TO_RUDDER, _V_REF_SQ, _LOW, _HIGH, _TARGET = range(24, 31)
+TARGET = _TARGET
+"""``work[TARGET]``: the airspeed the elevator holds, m/s (NaN: none, the commanded alpha is held)."""
 INTEGRAL = 31
 """``work[INTEGRAL + i]``: loop i's integral (i in the airspeed, alpha, mu, beta order)."""
 AIR = 35

@@ -117,11 +117,11 @@ def _next_surfaces(st, fb, ib, mode: int) -> tuple[float, float, float]:
 
 
 @njit(cache=True, inline="always")
-def _end(params, st, fb, ib) -> int:
-    """``sim.fly``'s end: the final forced record, unless the last record was of this very step."""
-    s = st[0]
-    s.done = 1
-    if _v1(ib, ib, INTS)[I_J] >= 0 or s.step % params[0].log_every:  # ended in its physics, or unlogged
+def _end(params, st, fb, ib, logged: bool) -> int:
+    """``sim.fly``'s end (its ``finally``): the final forced record, unless this step's state is
+    already the log's last row (``logged``)."""
+    st[0].done = 1
+    if not logged:
         _record(params, st, fb, ib, True)
     return FLIGHT_DONE
 
@@ -185,9 +185,8 @@ def after_run(
         _v2(fb, ib, ACTING),
     )  # fmt: skip
     n_ft, e_ft, d_ft = wn * FT_PER_M, we * FT_PER_M, -wu * FT_PER_M
-    if s.error:
-        s.done = 1
-        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, FLIGHT_DONE
+    if s.error:  # the state stays the last one, as when the reference's wind query raises
+        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib, False)
     if ints[I_J] < ints[I_NJS]:
         status = jk._sense(work, touching, alpha, beta, phi, theta, alphadot, betadot, phidot, vt, z)
         if status == jk.FLYING:
@@ -199,24 +198,22 @@ def after_run(
     )  # fmt: skip
     _take_state(s, t, x, y, z, values, wn, we, wu, code, alpha_air, beta_air)
     if code != jk.FLYING:
-        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib)
+        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib, False)
     ints[I_J] = 0
     ints[I_SUB] += 1
     if ints[I_SUB] < ints[I_SUBSTEPS]:
         elevator, aileron, rudder = _next_surfaces(st, fb, ib, ints[I_MODE])
         return n_ft, e_ft, d_ft, elevator, aileron, rudder, GO_ON
     ints[I_SUB] = 0
-    ints[I_J] = -1  # between control steps: this one's physics is complete
     fk._guard_act(
         p, s, _v1(fb, ib, THETA), _v1(fb, ib, PHI_PREV), _v2(fb, ib, F), _v1(fb, ib, Q), _v1(fb, ib, EFF),
         _v1(fb, ib, UNIFORMS),
     )  # fmt: skip
-    if s.error:
-        s.done = 1
-        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, FLIGHT_DONE
+    if s.error:  # the controller failed (non-finite Q-values, say): sim.fly's finally logs the state
+        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib, False)
     _record(params, st, fb, ib, False)
     if s.step >= p.n_steps:
-        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib)
+        return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib, s.step % p.log_every == 0)
     s.step += 1
     ints[I_J] = 0
     elevator, aileron, rudder = _next_surfaces(st, fb, ib, ints[I_MODE])
@@ -347,3 +344,4 @@ def fly(rollout, batch) -> None:
             feed()
             go = GO_ON
     drain()
+    aircraft._state = None  # its own step() would not know where this loop left JSBSim: reset() first

@@ -516,7 +516,7 @@ class PlainStep:
     def __init__(self, glider: jb.JSBSimGlider, initial: InitialState) -> None:
         self.glider, self.fdm = glider, glider.fdm
         self.loops = InnerLoops(glider.airframe.loops)
-        self.loops.hold_airspeed(glider.loops.airspeed_target_mps)
+        self.loops.hold_airspeed(glider.airspeed_target_mps)
         self.origin = (initial.x_m, initial.y_m)
         self.contacts = [
             n for n in jb.catalog_access(self.fdm.get_property_catalog()) if jb.CONTACT_WOW.match(n)
@@ -661,3 +661,33 @@ def test_the_step_gives_the_plain_steps_states_to_the_bit(options, step_s, initi
     assert len({s.wind_up_mps for s in states}) > len(states) // 2  # the wind did change along the way
     if initial.z_m < jb.CONTACT_CHECK_M + 5.0:
         assert states[-1].status is FlightStatus.GROUND_CONTACT
+
+
+def test_an_airspeed_hold_set_in_flight_acts_at_once_as_the_plain_loops_do():
+    """``hold_airspeed`` between steps: from the next step on the elevator holds the airspeed (the
+    plain loops' ``InnerLoops.hold_airspeed`` at the same moment gives the same states), and None
+    goes back to holding the commanded alpha."""
+    initial = steady_glide_initial(BEELER, ALPHA, z_m=300.0)
+    backend, plain = make(DriftingBubble()), PlainStep(make(DriftingBubble()), initial)
+    backend.reset(initial)
+    states, expected = [], []
+    for k in range(4000):
+        if k in (500, 3000):
+            target = 19.5 if k == 500 else None
+            backend.hold_airspeed(target)
+            plain.loops.hold_airspeed(target)
+        states.append(backend.step(varying_command(k * DT), DT))
+        expected.append(plain.step(varying_command(k * DT), DT))
+    assert states == expected
+    assert backend.airspeed_target_mps is None
+    # The hold did act: without it (the commanded alpha alone) the flight is the same before step 500,
+    # then differs and flies further from 19.5 m/s.
+    free = make(DriftingBubble())
+    free.reset(initial)
+    unheld = [free.step(varying_command(k * DT), DT) for k in range(3000)]
+    assert unheld[:500] == states[:500] and unheld[2999] != states[2999]
+    held_error = np.mean([abs(s.airspeed_mps - 19.5) for s in states[2000:3000]])
+    free_error = np.mean([abs(s.airspeed_mps - 19.5) for s in unheld[2000:3000]])
+    assert held_error < free_error, (held_error, free_error)
+    with pytest.raises(ParameterError, match="airspeed_target_mps"):
+        backend.hold_airspeed(-1.0)

@@ -1,17 +1,35 @@
 """The fast engine's JSBSim loop (soarlab/fast/jsbsim_loop.py) reproduces ``soarlab.sim`` on the JSBSim
 backend for the same seeds: every log column (the backend's own included), the theta log, the thermal
-log and the summary, to 1e-9 (in fact to the bit), whatever the control rate, the substeps, the command
-frame, the airframe, the chunk length or the way the flight ends."""
+log and the summary, with no deviation at all, at 1 kHz and at 100 Hz with substeps, in either command
+frame, on both airframes, for any chunk length, and for flights that complete, land or fail. The
+reference flies with the plain Python field (``compiled_wind=False``), so the field's kernel is
+checked too."""
 
 from __future__ import annotations
 
-from soarlab import batch, fast, runs
+from soarlab import batch, fast, runs, sim
 from soarlab.aircraft.base import FlightStatus
+from soarlab.errors import SoarlabError
 from soarlab.fast.jsbsim_loop import BACKEND_COLUMNS
 
 
+def _reference(flown, out_dir):
+    """``sim.run`` with the Python field; the SoarlabError that ends a failing flight, if any."""
+    out_dir.mkdir(parents=True)
+    try:
+        sim.run(flown, out_dir, progress=False, figures=False, flight=sim.build(flown, compiled_wind=False))
+    except SoarlabError as error:
+        return error
+    return None
+
+
 def _compare(lab, flown, tmp_path, **options):
-    traj, theta, summary = lab.reference_run(flown, tmp_path / "reference")
+    assert _reference(flown, tmp_path / "reference") is None
+    traj, theta = (
+        runs.read_trajectory(tmp_path / "reference"),
+        runs.read_table(tmp_path / "reference", "theta"),
+    )
+    summary = runs.read_summary(tmp_path / "reference")
     result = fast.fly_one(flown, keep_trajectory=True, keep_thermals=True, **options)
     assert list(result.trajectory.columns[-len(BACKEND_COLUMNS) :]) == list(BACKEND_COLUMNS)
     worst = lab.deviations(traj, result.trajectory)
@@ -73,3 +91,19 @@ def test_the_batch_row_is_the_reference_row(lab, tmp_path):
     actual = fast.run_rollout(flown, 3, tmp_path / "fast")
     assert actual["seed"] == expected["seed"] == batch.rollout_seed(flown.seed, 3)
     lab.assert_same_summary(expected, actual)
+
+
+def test_a_flight_whose_learner_fails_logs_the_same_last_state(lab, tmp_path):
+    """A learning rate of 1e12 makes theta diverge within a few steps: the reference raises at the
+    non-finite Q-values and logs the state it had (sim.fly's finally); the fast loop reports the same
+    error and writes the same rows."""
+    flown = lab.scenario(
+        "thermal_birth", "duration_s=5", "controller.params.learning_rate=1e12", backend="jsbsim"
+    )
+    error = _reference(flown, tmp_path / "reference")
+    assert error is not None and "non-finite Q-values" in str(error)
+    result = fast.fly([flown], keep_trajectory=True)[0]
+    assert "non-finite Q-values" in result.error
+    traj = runs.read_trajectory(tmp_path / "reference")
+    assert 2 <= len(traj) == len(result.trajectory) < 20
+    assert max(lab.deviations(traj, result.trajectory).values()) == 0.0
