@@ -25,9 +25,12 @@ import numpy as np
 from numba import njit, types
 from numba.core.types import ExternalFunction
 
+from soarlab._numba_cache import drop_stale_cache
 from soarlab.aircraft.autopilot import InnerLoopParams, LoopGains
 from soarlab.fast.kernels import _hypot, _square
 from soarlab.units import G_MPS2, M_PER_FT, RAD_PER_DEG
+
+drop_stale_cache(__file__)
 
 MU_LIMIT_RAD = 80.0 * RAD_PER_DEG
 GAMMA_LIMIT_RAD = 89.0 * RAD_PER_DEG

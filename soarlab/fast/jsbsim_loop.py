@@ -21,6 +21,7 @@ from typing import Final
 import numpy as np
 from numba import njit
 
+from soarlab._numba_cache import drop_stale_cache
 from soarlab.aircraft import jsbsim_kernels as jk
 from soarlab.fast import kernels as fk
 from soarlab.fast.layout import (
@@ -32,6 +33,8 @@ from soarlab.fast.layout import (
     ZERO_SPEED,
 )
 from soarlab.units import FT_PER_M, M_PER_FT, RHO_KGPM3_PER_SLUG_FT3
+
+drop_stale_cache(__file__)
 
 BACKEND_COLUMNS: Final = (
     "mu_air_rad", "alpha_error_rad", "beta_error_rad", "mu_error_rad", "elevator_norm", "aileron_norm",

@@ -40,6 +40,7 @@ from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
+from soarlab._numba_cache import drop_stale_cache
 from soarlab.aircraft.point_mass import (
     _ISA_EXPONENT,
     _ISA_G0_MPS2,
@@ -102,6 +103,8 @@ from soarlab.fast.layout import (
     D,
 )
 from soarlab.units import G_MPS2, RHO_SEA_LEVEL_KGPM3
+
+drop_stale_cache(__file__)
 
 _MIDPOINTS = np.ascontiguousarray(_ROW_MIDPOINTS)
 _SHAPE_K = np.ascontiguousarray(SHAPE_TABLE[:, 1:])

@@ -16,11 +16,14 @@ from typing import Final
 import numpy as np
 from numba import njit
 
+from soarlab._numba_cache import drop_stale_cache
 from soarlab.aircraft.jsbsim_kernels import entry_point
 from soarlab.atmosphere.field import _INTERVAL_EPS, ThermalField
 from soarlab.errors import ParameterError, SoarlabError, check_non_negative
 from soarlab.fast import engine, kernels
 from soarlab.fast.layout import ACTING_ROWS, ERRORS, PARAMS, ROLLOUT
+
+drop_stale_cache(__file__)
 
 _MARGIN_S: Final = engine._LANE_MARGIN_S
 

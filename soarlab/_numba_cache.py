@@ -1,0 +1,58 @@
+"""numba's on-disk cache, kept honest across modules.
+
+numba decides whether a cached kernel is still valid from the file that defines it alone, yet soarlab's
+kernels inline functions and bake in constants from other modules (``jsbsim_loop`` inlines
+``fast.kernels``, which reads ``atmosphere.allen``'s tables): an edit there would leave the old machine
+code running, silently. So each module with cached kernels calls ``drop_stale_cache(__file__)`` at import,
+before any kernel is loaded: when any of ``SOURCES`` changed since its cache was written, its cache
+files go and numba compiles afresh (about 30 s once, then cached again).
+
+Where numba keeps its cache elsewhere (``NUMBA_CACHE_DIR``, or a read-only package) this does nothing.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+from pathlib import Path
+
+_PACKAGE = Path(__file__).resolve().parent
+SOURCES = (
+    "fast/kernels.py", "fast/layout.py", "fast/jsbsim_loop.py", "fast/point_field.py",
+    "aircraft/jsbsim_kernels.py", "aircraft/point_mass.py", "atmosphere/allen.py",
+    "atmosphere/field.py", "atmosphere/lifecycle.py", "units.py",
+)  # fmt: skip
+"""Every source whose code or constants a cached kernel may hold, relative to the package."""
+
+
+@functools.cache
+def sources_digest() -> str:
+    digest = hashlib.sha256()
+    for name in SOURCES:
+        digest.update(name.encode())
+        digest.update((_PACKAGE / name).read_bytes())
+    return digest.hexdigest()
+
+
+def drop_stale_cache(module_file: str) -> None:
+    """Remove ``module_file``'s numba cache files unless they were written from the current
+    ``SOURCES``; record the sources they will be written from."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    module = Path(module_file)
+    cache_dir = module.parent / "__pycache__"
+    stamp = cache_dir / f"{module.stem}.sources"
+    digest = sources_digest()
+    try:
+        if stamp.read_text() == digest:
+            return
+    except OSError:  # no stamp: caches of unknown sources, if any
+        pass
+    try:
+        cache_dir.mkdir(exist_ok=True)
+        for cached in cache_dir.glob(f"{module.stem}.*.nb[ic]"):
+            cached.unlink(missing_ok=True)
+        stamp.write_text(digest)
+    except OSError:  # a read-only package: numba caches elsewhere, or not at all
+        pass
