@@ -91,10 +91,12 @@ def build(scenario: Scenario, *, compiled_wind: bool | None = None) -> Flight:
 
     With ``compiled_wind`` (default: for every backend but the point mass, whose loop is the fast
     engine's readable reference) the aircraft asks the field's wind through the compiled field
-    (``soarlab.fast.point_field``), the same numbers about fifteen times faster."""
+    (``soarlab.fast.point_field``), the same numbers about ten times faster."""
     field = build_field(scenario)
     wind = field
-    if scenario.backend != "pointmass" if compiled_wind is None else compiled_wind:
+    if compiled_wind is None:
+        compiled_wind = scenario.backend != "pointmass"
+    if compiled_wind:
         from soarlab.fast.point_field import compiled_field
 
         wind = compiled_field(field, scenario.duration_s)

@@ -1,10 +1,11 @@
-"""The fast engine: the point-mass loop compiled with numba and flown for K roll-outs in lockstep.
+"""The fast engine: the simulation loop compiled with numba, point-mass roll-outs flown K in lockstep.
 
 ``soarlab.sim`` is the readable reference; this package reproduces it (same seeds, same random draws,
 the same arithmetic in the same order: the logs agree bit for bit, ``tests/fast`` holds them to 1e-9)
-at compiled speed, for ``soarlab batch`` and ``soarlab sweep``. It covers the point mass flown by the
-Q-learner under the arena guard (``unsupported_reason`` says why a scenario is not covered; those fly
-through ``soarlab.sim``).
+at compiled speed, for ``soarlab batch`` and ``soarlab sweep``. It covers the Q-learner under the arena
+guard on the point mass (``kernels``, all in lockstep, over the cores with ``parallel``) and on the
+JSBSim backend (``jsbsim_loop``: JSBSim's own calls stay in Python, one roll-out after another;
+``unsupported_reason`` says why a scenario is not covered; those fly through ``soarlab.sim``).
 
 - ``fly(scenarios, ...) -> list[FastResult]``: one roll-out per scenario, all in lockstep;
 - ``fly_one(scenario, ...) -> FastResult``: one roll-out, raising on a soarlab error as ``sim.run`` does;

@@ -1,11 +1,11 @@
 """The thermal field's one-point query through the fast engine's compiled field, for backends that ask
 the wind one point at a time (the JSBSim backend asks it after every JSBSim step).
 
-``ThermalField.wind_at_point`` walks every thermal in Python: about 60 us a query with 16 thermals, most
+``ThermalField.wind_at_point`` walks every thermal in Python: about 20 us a query with 16 thermals, most
 of a JSBSim flight's time. ``CompiledField`` answers the same query with ``kernels._wind``, the
 transcription the fast engine flies the point mass with, on the same thermal schedule (``engine``'s
 lanes, drawn by the field itself) and the field's own noise: the same numbers to the bit
-(``tests/fast/test_point_field.py``), in a few microseconds.
+(``tests/fast/test_point_field.py``), in about 2 us.
 """
 
 from __future__ import annotations
@@ -70,8 +70,8 @@ class CompiledField:
         )  # fmt: skip
         self._rewind()
 
-    def wind_at(self, position_m, t_s: float) -> np.ndarray:
-        return self.field.wind_at(position_m, t_s)
+    def wind_at(self, position_m, t_s: float, *, noise: bool = True) -> np.ndarray:
+        return self.field.wind_at(position_m, t_s, noise=noise)
 
     def wind_at_point(self, x_m: float, y_m: float, z_m: float, t_s: float) -> tuple[float, float, float]:
         """``ThermalField.wind_at_point`` (the same numbers)."""
@@ -91,6 +91,7 @@ class CompiledField:
         )  # fmt: skip
         error = int(self._st[0]["error"])
         if error:
+            self._rewind()  # the next query starts afresh
             raise SoarlabError(f"compiled field at t = {t!r} s: {ERRORS[error]}")
         return wind
 

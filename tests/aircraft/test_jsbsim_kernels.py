@@ -53,11 +53,11 @@ def test_loop_surfaces_are_inner_loops_update_to_the_bit(target):
         work[jk.AIR : jk.AIR + 8] = air
         expected = loops.update(*command, *air, DT)
         got = jk.loop_surfaces(work, jk.SET, *command, 0.0, 0.0, 0.0)
-        assert all(same(e, g) for e, g in zip(expected, got, strict=False)), step
+        assert all(same(e, g) for e, g in zip(expected, got, strict=True)), step
         assert work[jk.SURFACES : jk.SURFACES + 3].tolist() == list(got)
         integrals = [loops.airspeed_loop, loops.alpha_loop, loops.mu_loop, loops.beta_loop]
         assert all(same(loop.integral, work[jk.INTEGRAL + i]) for i, loop in enumerate(integrals))
-        checked += sum(abs(s) == limit for s, limit in zip(got, (0.8, 0.6, 1.0), strict=False))
+        checked += sum(abs(s) == limit for s, limit in zip(got, (0.8, 0.6, 1.0), strict=True))
     assert checked > 100  # the walk did reach the output limits
 
 
@@ -74,9 +74,9 @@ def test_loop_surfaces_shift_the_command_by_the_wind_share_and_keep_it():
             command[1] + (air[1] - inertial[1]),
             command[2] + math.remainder(air[2] - inertial[2], 2.0 * math.pi),
         ]
-        assert all(same(s, w) for s, w in zip(shifted, work[jk.COMMAND : jk.COMMAND + 3], strict=False))
+        assert all(same(s, w) for s, w in zip(shifted, work[jk.COMMAND : jk.COMMAND + 3], strict=True))
         jk.loop_surfaces(work, jk.KEEP, 9.0, 9.0, 9.0, 0.0, 0.0, 0.0)  # the given command is ignored
-        assert all(same(s, w) for s, w in zip(shifted, work[jk.COMMAND : jk.COMMAND + 3], strict=False))
+        assert all(same(s, w) for s, w in zip(shifted, work[jk.COMMAND : jk.COMMAND + 3], strict=True))
 
 
 def test_sense_measures_and_ends_flights_as_the_backend_docstring_says():
@@ -93,7 +93,7 @@ def test_sense_measures_and_ends_flights_as_the_backend_docstring_says():
         mu = jb.wind_axis_bank_rad(phi, theta, alpha, beta)
         airspeed = vt_fps * M_PER_FT
         expected_air = [alpha, beta, mu, *rates, airspeed, (airspeed - previous) / DT]
-        assert all(same(e, w) for e, w in zip(expected_air, work[jk.AIR : jk.AIR + 8], strict=False))
+        assert all(same(e, w) for e, w in zip(expected_air, work[jk.AIR : jk.AIR + 8], strict=True))
         if z <= 0.0:
             expected = jk.GROUND_CONTACT
         elif airspeed < jb.MIN_AIRSPEED_MPS:
@@ -141,7 +141,7 @@ def test_read_out_is_the_state_formulas_to_the_bit():
             (vd * Vdot - a_down * V) / (V * horizontal), z + V * V / (2.0 * G_MPS2), -vd + V * Vdot / G_MPS2,
             math.sqrt((vn - wn) ** 2 + (ve - we) ** 2 + (vd + wu) ** 2),
         )  # fmt: skip
-        assert all(same(e, g) for e, g in zip(expected, values, strict=False))
+        assert all(same(e, g) for e, g in zip(expected, values, strict=True))
         assert (alpha_air, beta_air) == (0.05, 0.01)
         banked_over = abs(jb.wind_axis_bank_rad(phi, theta, 0.05, 0.01)) > jb.MU_LIMIT_RAD
         steep = abs(expected[1]) > jb.GAMMA_LIMIT_RAD
@@ -151,13 +151,15 @@ def test_read_out_is_the_state_formulas_to_the_bit():
 def test_read_out_ends_a_non_finite_state():
     work = jk.new_work(PARAMS, None, DT, (-0.5, 0.5))
     ft = (0.0, 0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # vn..r, hovering: no course
-    code, values, *_ = jk.read_out(work, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0, 100.0, *ft, 0, 0, 0)
+    code, values, *_ = jk.read_out(
+        work, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0, 100.0, *ft, 0.0, 0.0, 0.0
+    )
     assert code == jk.NON_FINITE and math.isnan(values[7])  # gammadot with no horizontal speed
 
 
 def test_entry_point_is_the_dispatchers_compiled_function():
     work = jk.new_work(PARAMS, None, DT, (-0.2, 0.3))
-    args = (work, False, 0.05, 0.0, 0.1, 0.05, 0.0, 0.0, 0.0, 50.0, 100.0)
+    args = (work, False, 0.05, 0.0, 0.1, 0.05, 0.0, 0.0, 0.0, 50.0, 100.0)  # the backend's types
     entry = jk.entry_point(jk.sense, *args)
     assert entry is not jk.sense and entry(*args) == jk.sense(*args) == jk.FLYING
 
