@@ -216,11 +216,11 @@ def _run_dask(
 ) -> tuple[dict[Task, dict[str, Any]], dict[Task, int]]:
     """Fly ``tasks`` on a Dask cluster (``scheduler``: an address or a ``distributed.Client``).
 
-    Two kinds of retry are counted. A task whose future errors for a reason other than a SoarlabError (a
-    lost worker: KilledWorker, a closed connection) is resubmitted here. A task whose worker dies while
-    the scheduler may still reschedule it (``distributed.scheduler.allowed-failures``, 3 by default) is
-    re-run by the scheduler without the client seeing an error; the scheduler's count of such deaths
-    (``_scheduler_reruns``) is added."""
+    A task's retries count every time it started again: after a worker died under it, the scheduler
+    re-runs it by itself, without the client seeing an error, up to
+    ``distributed.scheduler.allowed-failures`` times (3 by default; its count of those deaths,
+    ``_scheduler_reruns``, is added); a future that errors for a reason other than a SoarlabError (then
+    a KilledWorker, or a closed connection) is resubmitted here, at most ``max_retries`` times."""
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -231,7 +231,8 @@ def _run_dask(
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     rows: dict[Task, dict[str, Any]] = {}
-    retries = dict.fromkeys(tasks, 0)
+    retries = dict.fromkeys(tasks, 0)  # resubmissions here, which max_retries bounds
+    by_scheduler = dict.fromkeys(tasks, 0)
     try:
         futures = {}
         for task in tasks:
@@ -248,17 +249,20 @@ def _run_dask(
                 raise
             except Exception as error:
                 _retry(task, retries, max_retries, error)
+                # A KilledWorker follows allowed-failures + 1 deaths: all but the last were re-run.
+                deaths = _scheduler_reruns(client, [future.key]).get(future.key, 0)
+                by_scheduler[task] += max(deaths - 1, 0)
                 fn, *args = call(task)
                 again = client.submit(fn, *args, pure=False)
                 futures[again] = task
                 pending.add(again)
         reruns = _scheduler_reruns(client, [future.key for future in done.values()])
         for task, future in done.items():
-            retries[task] += reruns.get(future.key, 0)
+            by_scheduler[task] += reruns.get(future.key, 0)
     finally:
         if client is not scheduler:
             client.close()
-    return rows, retries
+    return rows, {task: retries[task] + by_scheduler[task] for task in tasks}
 
 
 def _scheduler_reruns(client: Any, keys: list[Any]) -> dict[Any, int]:

@@ -176,7 +176,6 @@ def test_dask_scheduler_reruns_are_counted(sweep, one_worker_bytes, tmp_path, mo
         table = run_sweep(sweep, executor="dask", scheduler=client, rollout_fn=fn).to_pandas()
     assert (tmp_path / "helper" / "died").exists()
     assert table["retries"].tolist()[3] == 1
-    assert table["retries"].sum() >= 1
     reference = read(one_worker_bytes, tmp_path)
     for column in reference.columns.drop("retries"):
         assert all(same(a, b) for a, b in zip(table[column], reference[column], strict=True)), column
