@@ -4,7 +4,8 @@
 
 Every rate is divided by the rate of a bare JSBSim ``fdm.run()`` loop on the repository's Beeler twin
 (``aircraft/beeler_glider``, every JSBSim model on, 1 kHz), taken in the same run, so that the ratios
-hold on any machine. Each rate is the best of ``--repeat`` wall-clock timings (this machine may be
+hold on any machine; it is timed first and last and the faster timing is used, so that a machine whose
+speed drifts during the run can only lower the ratios. Each rate is the best of ``--repeat`` wall-clock timings (this machine may be
 shared: the load average is printed with the table). The point-mass measurements all fly the same
 setting: ``scenarios/long_flight.yaml`` with N = 16 respawning thermals (zi 1200-1400 m, so that 16 fit
 the arena), RK4, the Q-learner under the arena guard, control and physics at 1 kHz, default seeds of
@@ -316,25 +317,19 @@ def main(argv: list[str] | None = None) -> int:
 
     fast.fly([scenario(0.01)])  # load (or compile) the kernels before timing anything
     fast.fly([scenario(0.01), scenario(0.01)])
-    jsbsim_rate, jsbsim_cpu = best_rate(bare_jsbsim(int(100_000 * scale)), repeat)
-    rows = [
-        Row("bare JSBSim fdm.run(), Beeler twin, 1 kHz", jsbsim_rate, "steps/s", 1.0, "", None, "reference",
-            jsbsim_cpu, 1.0),
-    ]  # fmt: skip
+    # The reference is timed first and again last, and the faster of the two is kept: a machine that
+    # speeds up or slows down during the run can then only lower the ratios, never flatter them.
+    bare = bare_jsbsim(int(100_000 * scale))
+    first = best_rate(bare, repeat)
+    measured: list[tuple[str, float, float, str, str]] = []
+    rows: list[Row] = []
 
     def add(name: str, work: Callable[[], int], key: str = "", note: str = "") -> None:
         try:
             rate, cpu_rate = best_rate(work, repeat)
         except Exception as error:  # e.g. the JSBSim backend, another engineer's work in progress
-            rows.append(Row(name, math.nan, "steps/s", note=f"failed: {error}"))
-            return
-        target = TARGETS.get(key)
-        ratio = rate / jsbsim_rate
-        met = None if target is None else ratio >= target
-        rows.append(
-            Row(name, rate, "steps/s", ratio, "" if target is None else f">= {target:g}x", met, note,
-                cpu_rate, cpu_rate / jsbsim_cpu)
-        )  # fmt: skip
+            rate, cpu_rate, note = math.nan, math.nan, f"failed: {error}"
+        measured.append((name, rate, cpu_rate, key, note))
 
     add("bare JSBSim fdm.run(), bundled sgs126, 1 kHz", bare_jsbsim(int(50_000 * scale), "sgs126"))
     add("reference loop (soarlab.sim), point mass", reference_loop(5.0 * scale), note="5 s flight")
@@ -343,8 +338,6 @@ def main(argv: list[str] | None = None) -> int:
         note = f"roll-out-steps/s, {duration * scale:g} s roll-outs, end to end"
         add(f"fast, batch of K = {k} in lockstep", fast_batch(k, duration * scale), f"batch {k}", note)
     reference_us, fast_us = controller_us(repeat)
-    rows.append(Row("controller decision + update, reference", reference_us, "us", note="ArenaGuard.act"))
-    rows.append(Row("controller decision + update, fast", fast_us, "us", note="kernels._guard_act"))
     add(
         "JSBSim backend, full step (wind, loops, state)",
         backend_steps(int(50_000 * scale)),
@@ -362,6 +355,26 @@ def main(argv: list[str] | None = None) -> int:
         reference_loop(2.0 * scale, "jsbsim"),
         note="soarlab.sim, build_aircraft('jsbsim', ...), beeler_glider",
     )
+    last = best_rate(bare, repeat)
+    jsbsim_rate, jsbsim_cpu = max(first[0], last[0]), max(first[1], last[1])
+    rows.append(
+        Row("bare JSBSim fdm.run(), Beeler twin, 1 kHz", jsbsim_rate, "steps/s", 1.0, "", None,
+            f"reference: the faster of the first and last timing ({first[0]:.0f}, {last[0]:.0f})",
+            jsbsim_cpu, 1.0)
+    )  # fmt: skip
+    for name, rate, cpu_rate, key, note in measured:
+        target = TARGETS.get(key)
+        ratio = rate / jsbsim_rate
+        met = None if target is None or math.isnan(rate) else ratio >= target
+        rows.append(
+            Row(name, rate, "steps/s", ratio, "" if target is None else f">= {target:g}x", met, note,
+                cpu_rate, cpu_rate / jsbsim_cpu)
+        )  # fmt: skip
+        if name.startswith("fast, batch of K = 500"):
+            rows.append(
+                Row("controller decision + update, reference", reference_us, "us", note="ArenaGuard.act")
+            )
+            rows.append(Row("controller decision + update, fast", fast_us, "us", note="kernels._guard_act"))
     if args.rss != "none":
         rows += rss_rows(args.rss, tuple(args.rss_durations))
 
