@@ -5,12 +5,12 @@
 Every rate is divided by the rate of a bare JSBSim ``fdm.run()`` loop on the repository's Beeler twin
 (``aircraft/beeler_glider``, every JSBSim model on, 1 kHz), taken in the same run, so that the ratios
 hold on any machine; it is timed first and last and the faster timing is used, so that a machine whose
-speed drifts during the run can only lower the ratios. Each rate is the best of ``--repeat`` wall-clock timings (this machine may be
-shared: the load average is printed with the table). The point-mass measurements all fly the same
-setting: ``scenarios/long_flight.yaml`` with N = 16 respawning thermals (zi 1200-1400 m, so that 16 fit
-the arena), RK4, the Q-learner under the arena guard, control and physics at 1 kHz, default seeds of
-``soarlab.batch`` roll-outs. Batched rates are roll-out-steps per second of wall time, end to end
-(building K roll-outs included).
+speed drifts during the run can only lower the ratios. Each rate is the best of ``--repeat`` wall-clock
+timings (this machine may be shared: the load average is printed with the table). The point-mass
+measurements all fly the same setting: ``scenarios/long_flight.yaml`` with N = 16 respawning thermals
+(zi 1200-1400 m, so that 16 fit the arena), RK4, the Q-learner under the arena guard, control and
+physics at 1 kHz, default seeds of ``soarlab.batch`` roll-outs. Batched rates are roll-out-steps per
+second of wall time, end to end (building K roll-outs included).
 
 The table also gives every rate per CPU-second (summed over threads), which other processes' load
 hardly changes: on a shared machine, compare those for single-threaded rows; batches are parallel over
