@@ -150,9 +150,10 @@ def reference_loop(duration_s: float, backend: str | None = None) -> Callable[[]
     return work
 
 
-def fast_batch(k: int, duration_s: float) -> Callable[[], int]:
-    base = scenario(duration_s)
+def fast_batch(k: int, duration_s: float, backend: str | None = None) -> Callable[[], int]:
+    base = scenario(duration_s, backend=backend)
     flown = [batch.rollout_scenario(base, i) for i in range(k)]
+    fast.fly([scenario(0.01, backend=backend)])  # load (or compile) the kernels, untimed
 
     def work() -> int:
         results = fast.fly(flown)
@@ -160,19 +161,6 @@ def fast_batch(k: int, duration_s: float) -> Callable[[], int]:
         if errors:
             raise SystemExit(f"fast engine errors: {errors}")
         return sum(r.control_steps for r in results)
-
-    return work
-
-
-def fast_jsbsim(duration_s: float) -> Callable[[], int]:
-    flown = scenario(duration_s, backend="jsbsim")
-    fast.fly([scenario(0.01, backend="jsbsim")])  # load the JSBSim loop's kernels, untimed
-
-    def work() -> int:
-        (result,) = fast.fly([flown])
-        if result.error:
-            raise SystemExit(f"fast engine error: {result.error}")
-        return result.control_steps
 
     return work
 
@@ -346,7 +334,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     add(
         "JSBSim backend, full loop with the Q-learner",
-        fast_jsbsim(20.0 * scale),
+        fast_batch(1, 20.0 * scale, "jsbsim"),
         "jsbsim loop",
         note="soarlab.fast (jsbsim_loop), beeler_glider, 1 kHz, end to end",
     )
@@ -370,11 +358,8 @@ def main(argv: list[str] | None = None) -> int:
             Row(name, rate, "steps/s", ratio, "" if target is None else f">= {target:g}x", met, note,
                 cpu_rate, cpu_rate / jsbsim_cpu)
         )  # fmt: skip
-        if name.startswith("fast, batch of K = 500"):
-            rows.append(
-                Row("controller decision + update, reference", reference_us, "us", note="ArenaGuard.act")
-            )
-            rows.append(Row("controller decision + update, fast", fast_us, "us", note="kernels._guard_act"))
+    rows.append(Row("controller decision + update, reference", reference_us, "us", note="ArenaGuard.act"))
+    rows.append(Row("controller decision + update, fast", fast_us, "us", note="kernels._guard_act"))
     if args.rss != "none":
         rows += rss_rows(args.rss, tuple(args.rss_durations))
 
