@@ -1,4 +1,4 @@
-"""numba's on-disk cache, kept honest across modules.
+"""Two helpers around numba: its on-disk cache kept honest across modules, and compiled entry points.
 
 numba decides whether a cached kernel is still valid from the file that defines it alone, yet soarlab's
 kernels inline functions and bake in constants from other modules (``jsbsim_loop`` inlines
@@ -56,3 +56,16 @@ def drop_stale_cache(module_file: str) -> None:
         stamp.write_text(digest)
     except OSError:  # a read-only package: numba caches elsewhere, or not at all
         pass
+
+
+def entry_point(dispatcher, *example_args):
+    """The compiled machine-code entry of ``dispatcher`` for the types of ``example_args`` (which it
+    does not run): calling it skips the dispatcher's type matching, a third of a call's cost here (0.3
+    of 0.9 us for ``read_out``). Only for callers whose argument types never vary; the dispatcher
+    itself where numba does not expose the entry."""
+    try:
+        signature = tuple(dispatcher.typeof_pyval(arg) for arg in example_args)
+        dispatcher.compile(signature)  # or load it from numba's cache
+        return dispatcher.overloads[signature].entry_point
+    except (AttributeError, KeyError):
+        return dispatcher

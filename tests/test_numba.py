@@ -1,9 +1,9 @@
-"""soarlab/_numba_cache.py: a module's numba cache files go when the sources they were built from change,
+"""soarlab/_numba.py: a module's numba cache files go when the sources they were built from change,
 and stay while they do not."""
 
 from __future__ import annotations
 
-from soarlab import _numba_cache
+from soarlab import _numba
 
 
 def test_cache_files_go_when_the_sources_change_and_stay_otherwise(tmp_path, monkeypatch):
@@ -16,23 +16,23 @@ def test_cache_files_go_when_the_sources_change_and_stay_otherwise(tmp_path, mon
     for path in (*files, other):
         path.write_text("machine code")
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    monkeypatch.setattr(_numba_cache, "sources_digest", lambda: "sources v1")
+    monkeypatch.setattr(_numba, "sources_digest", lambda: "sources v1")
 
-    _numba_cache.drop_stale_cache(str(module))  # no stamp yet: caches of unknown sources go
+    _numba.drop_stale_cache(str(module))  # no stamp yet: caches of unknown sources go
     assert not any(path.exists() for path in files) and other.exists()
     assert (cache / "kernels.sources").read_text() == "sources v1"
 
     for path in files:
         path.write_text("machine code")
-    _numba_cache.drop_stale_cache(str(module))  # the same sources: kept
+    _numba.drop_stale_cache(str(module))  # the same sources: kept
     assert all(path.exists() for path in files)
 
-    monkeypatch.setattr(_numba_cache, "sources_digest", lambda: "sources v2")
-    _numba_cache.drop_stale_cache(str(module))  # a source changed: gone, new stamp
+    monkeypatch.setattr(_numba, "sources_digest", lambda: "sources v2")
+    _numba.drop_stale_cache(str(module))  # a source changed: gone, new stamp
     assert not any(path.exists() for path in files) and other.exists()
     assert (cache / "kernels.sources").read_text() == "sources v2"
 
 
 def test_the_digest_covers_every_listed_source():
-    assert all((_numba_cache._PACKAGE / name).is_file() for name in _numba_cache.SOURCES)
-    assert len(_numba_cache.sources_digest()) == 64
+    assert all((_numba._PACKAGE / name).is_file() for name in _numba.SOURCES)
+    assert len(_numba.sources_digest()) == 64

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from soarlab._numba import entry_point
 from soarlab.aircraft.airframes import get_airframe
 from soarlab.aircraft.autopilot import InnerLoopParams, LoopGains
 from soarlab.aircraft.base import (
@@ -75,7 +76,6 @@ from soarlab.aircraft.jsbsim_kernels import (
     STATUS_NAMES,
     SURFACES,
     TARGET,
-    entry_point,
     loop_surfaces,
     new_work,
     read_out,

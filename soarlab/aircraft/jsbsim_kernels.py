@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit, types
 from numba.core.types import ExternalFunction
 
-from soarlab._numba_cache import drop_stale_cache
+from soarlab._numba import drop_stale_cache
 from soarlab.aircraft.autopilot import InnerLoopParams, LoopGains
 from soarlab.fast.kernels import _hypot, _square
 from soarlab.units import G_MPS2, M_PER_FT, RAD_PER_DEG
@@ -86,19 +86,6 @@ def new_work(
     work[_ALPHA_MIN], work[_ALPHA_MAX] = alpha_range
     work[_TWO] = 2.0  # read at run time: a literal 2.0 would let LLVM turn pow(x, 2) into x * x
     return work
-
-
-def entry_point(dispatcher, *example_args):
-    """The compiled machine-code entry of ``dispatcher`` for the types of ``example_args`` (which it
-    does not run): calling it skips the dispatcher's type matching, a third of a call's cost here (0.3
-    of 0.9 us for ``read_out``). Only for callers whose argument types never vary; the dispatcher
-    itself where numba does not expose the entry."""
-    try:
-        signature = tuple(dispatcher.typeof_pyval(arg) for arg in example_args)
-        dispatcher.compile(signature)  # or load it from numba's cache
-        return dispatcher.overloads[signature].entry_point
-    except (AttributeError, KeyError):
-        return dispatcher
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -21,7 +21,7 @@ from typing import Final
 import numpy as np
 from numba import njit
 
-from soarlab._numba_cache import drop_stale_cache
+from soarlab._numba import drop_stale_cache, entry_point
 from soarlab.aircraft import jsbsim_kernels as jk
 from soarlab.fast import kernels as fk
 from soarlab.fast.layout import (
@@ -250,7 +250,6 @@ def fly(rollout, batch) -> None:
     """Fly ``rollout`` (an ``engine._Rollout`` of a JSBSim scenario) to its end on ``batch`` (its
     one-roll-out ``engine._Batch``, whose arrays it moves into the kernels' buffers), its log going to
     ``rollout.take_log`` chunk by chunk."""
-    from soarlab.aircraft.jsbsim_backend import CONTACT_CHECK_M
     from soarlab.errors import BackendError
 
     aircraft = rollout.flight.aircraft
@@ -309,12 +308,11 @@ def fly(rollout, batch) -> None:
     set_north, set_east, set_down = aircraft._set_wind
     set_elevator, set_aileron, set_rudder = aircraft._set_surfaces
     run = aircraft.fdm.run
-    after = jk.entry_point(after_run, params, st, fb, ib, False, *(0.0,) * 24)
+    after = entry_point(after_run, params, st, fb, ib, False, *(0.0,) * 24)
     # The 24 getters as locals: a tuple index per call is 4 % of a step here.
     g0, g1, g2, g3, g4, g5, g6, g7, g8, g9, g10, g11 = aircraft._loop_getters
     h0, h1, h2, h3, h4, h5, h6, h7, h8, h9, h10, h11 = aircraft._state_getters
-    contacts, target = aircraft._contacts, aircraft._rho_target
-    tolerance = 0.0 if target is None else 1e-6 * target
+    housekeeping = aircraft._housekeeping
     wn_ft, we_ft, wd_ft = wind
     elevator, aileron, rudder = surfaces
     while go != FLIGHT_DONE:
@@ -330,15 +328,9 @@ def fly(rollout, batch) -> None:
         alphadot, betadot, phidot, vt, rho = g7(), g8(), g9(), g10(), g11()
         vn, ve, vd, u, v, w = h0(), h1(), h2(), h3(), h4(), h5()
         udot, vdot, wdot, p, q, r = h6(), h7(), h8(), h9(), h10(), h11()
-        # JSBSimGlider's housekeeping after every JSBSim step, as it does it.
-        if target is not None and abs(rho - target) > tolerance:
-            aircraft._hold_density(rho)
-        z = agl * M_PER_FT
-        low = z < CONTACT_CHECK_M
-        if low is not aircraft._ground_reactions_on:
-            aircraft._switch_ground_reactions(z)
+        _, touching = housekeeping(agl, rho)  # the backend's density hold and ground reactions
         wn_ft, we_ft, wd_ft, elevator, aileron, rudder, go = after(
-            params, st, fb, ib, low and any(wow() > 0.5 for wow in contacts), north, east, agl, alpha,
+            params, st, fb, ib, touching, north, east, agl, alpha,
             beta, phi, theta, alphadot, betadot, phidot, vt, rho, vn, ve, vd, u, v, w, udot, vdot, wdot,
             p, q, r,
         )  # fmt: skip

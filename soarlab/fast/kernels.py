@@ -40,7 +40,7 @@ from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
-from soarlab._numba_cache import drop_stale_cache
+from soarlab._numba import drop_stale_cache
 from soarlab.aircraft.point_mass import (
     _ISA_EXPONENT,
     _ISA_G0_MPS2,

@@ -16,8 +16,7 @@ from typing import Final
 import numpy as np
 from numba import njit
 
-from soarlab._numba_cache import drop_stale_cache
-from soarlab.aircraft.jsbsim_kernels import entry_point
+from soarlab._numba import drop_stale_cache, entry_point
 from soarlab.atmosphere.field import _INTERVAL_EPS, ThermalField
 from soarlab.errors import ParameterError, SoarlabError, check_non_negative
 from soarlab.fast import engine, kernels

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from soarlab._numba import entry_point
 from soarlab.aircraft import jsbsim_backend as jb
 from soarlab.aircraft import jsbsim_kernels as jk
 from soarlab.aircraft.autopilot import InnerLoopParams, InnerLoops, LoopGains
@@ -160,7 +161,7 @@ def test_read_out_ends_a_non_finite_state():
 def test_entry_point_is_the_dispatchers_compiled_function():
     work = jk.new_work(PARAMS, None, DT, (-0.2, 0.3))
     args = (work, False, 0.05, 0.0, 0.1, 0.05, 0.0, 0.0, 0.0, 50.0, 100.0)  # the backend's types
-    entry = jk.entry_point(jk.sense, *args)
+    entry = entry_point(jk.sense, *args)
     assert entry is not jk.sense and entry(*args) == jk.sense(*args) == jk.FLYING
 
     class Plain:  # not a numba dispatcher: returned as it is
@@ -168,4 +169,4 @@ def test_entry_point_is_the_dispatchers_compiled_function():
             return 1
 
     plain = Plain()
-    assert jk.entry_point(plain, 0.0) is plain
+    assert entry_point(plain, 0.0) is plain
