@@ -1,21 +1,24 @@
 """The fast engine's JSBSim loop: ``soarlab.sim.fly`` with the JSBSim backend, everything but JSBSim
 compiled.
 
-JSBSim itself can only be called from Python, so Python keeps the JSBSim calls: per JSBSim step it sets
-the wind and the three surfaces, runs the step and reads the 24 properties the backend reads, and
-switches the backend's density hold and ground reactions as ``JSBSimGlider`` does. One compiled call,
-``_after_run``, then does the rest of that step as the reference does it, in its order: the field's
-wind at the new position (``kernels._wind``), the backend's measurements and state
-(``jsbsim_kernels``), and at the end of a control step the guarded Q-learner and the log
-(``kernels._guard_act``, ``kernels._record``), and the next step's surfaces. The arrays it works on
-lie in two flat buffers (``FLOAT_PARTS``, ``INT_PARTS``), so that a call passes two arrays, not twenty.
+Python keeps JSBSim's ``run()`` (the wrapper turns JSBSim's C++ exceptions into Python errors); one
+compiled call, ``step``, does everything between two steps as the reference does it, in its order: the
+24 reads the backend makes and its density hold and ground reactions (``JSBSimGlider._housekeeping``),
+on the property nodes through ``aircraft.jsbsim_native``; then ``after_run``: the field's wind at the
+new position (``kernels._wind``), the backend's measurements and state (``jsbsim_kernels``), and at the
+end of a control step the guarded Q-learner and the log (``kernels._guard_act``, ``kernels._record``),
+and the next step's surfaces; then the wind and surface writes. Where the node calls cannot be compiled
+(``jsbsim_native.unavailable``; ``NATIVE_NODES``) the reads, writes and housekeeping stay Python calls
+around ``after_run``, a quarter slower. The arrays the kernels work on lie in two flat buffers
+(``FLOAT_PARTS``, ``INT_PARTS``), so that a call passes two arrays, not twenty.
 
-It reproduces the reference to the bit (``tests/fast/test_jsbsim_loop.py``): the JSBSim calls are the
-same, and each compiled part is a tested transcription.
+It reproduces the reference to the bit (``tests/fast/test_jsbsim_loop.py``, both ways): the JSBSim
+calls are the same, and each compiled part is a tested transcription.
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import Final
 
 import numpy as np
@@ -23,6 +26,7 @@ from numba import njit
 
 from soarlab._numba import drop_stale_cache, entry_point
 from soarlab.aircraft import jsbsim_kernels as jk
+from soarlab.aircraft import jsbsim_native as native
 from soarlab.fast import kernels as fk
 from soarlab.fast.layout import (
     FLYING,
@@ -43,11 +47,21 @@ BACKEND_COLUMNS: Final = (
 """``JSBSimGlider.log_fields``'s keys, in order: the log columns after the fast engine's own."""
 
 # Counters in ``Loop.ints``.
-I_J, I_NJS, I_SUB, I_SUBSTEPS, I_STEPS, I_NOISE_K0, I_CHUNK, I_MODE = range(8)
-N_INTS = 8
-# Floats in ``Loop.floats``: JSBSim's step, the origin of the local frame, the last density read.
-F_DT, F_X0, F_Y0, F_RHO = range(4)
-N_FLOATS = 4
+I_J, I_NJS, I_SUB, I_SUBSTEPS, I_STEPS, I_NOISE_K0, I_CHUNK, I_MODE, I_GROUND_ON = range(9)
+N_INTS = 9
+# Floats in ``Loop.floats``: JSBSim's step, the origin of the local frame, the last density read; for
+# the compiled housekeeping, the density to hold (NaN: none), the sea-level pressure as built and its
+# scale (``JSBSimGlider._hold_density``), the height below which the ground reactions run (m).
+F_DT, F_X0, F_Y0, F_RHO, F_RHO_TARGET, F_SEA_LEVEL_PRESSURE, F_PRESSURE_SCALE, F_CONTACT_CHECK = range(8)
+N_FLOATS = 8
+# The node addresses ``step`` reads and writes (``jsbsim_native``): the backend's LOOP_READS and
+# STATE_READS, the wind and surfaces it writes, the housekeeping's two, then the contact points' flags.
+N_READS = 24
+N_WIND = N_READS
+N_SURFACES = N_WIND + 3
+N_SEA_LEVEL_PRESSURE = N_SURFACES + 3
+N_GROUND_REACTIONS = N_SEA_LEVEL_PRESSURE + 1
+N_CONTACTS = N_GROUND_REACTIONS + 1
 # What ``_after_run`` asks of the Python loop next.
 GO_ON, CHUNK_DONE, FLIGHT_DONE = range(3)
 _LAYOUT_STATUS = np.array([FLYING, NON_FINITE, GROUND_CONTACT, ZERO_SPEED, STALL, LOSS_OF_CONTROL])
@@ -224,6 +238,52 @@ def after_run(
     return n_ft, e_ft, d_ft, elevator, aileron, rudder, CHUNK_DONE if ints[I_CHUNK] <= 0 else GO_ON
 
 
+@njit(cache=True, inline="always")
+def _housekeeping(nodes, floats, ints, agl: float, rho: float) -> bool:
+    """``JSBSimGlider._housekeeping`` (with ``_hold_density`` and ``_switch_ground_reactions``) on the
+    nodes: whether a contact point touches."""
+    target = floats[F_RHO_TARGET]
+    if target == target and abs(rho - target) > 1e-6 * target:  # NaN: no density to hold
+        if rho > 0.0:
+            floats[F_PRESSURE_SCALE] *= target / rho
+            native.put(nodes[N_SEA_LEVEL_PRESSURE], floats[F_SEA_LEVEL_PRESSURE] * floats[F_PRESSURE_SCALE])
+    low = agl * M_PER_FT < floats[F_CONTACT_CHECK]
+    if low != (ints[I_GROUND_ON] != 0):
+        native.put(nodes[N_GROUND_REACTIONS], 1.0 if low else 0.0)
+        ints[I_GROUND_ON] = low
+    if low:
+        for k in range(N_CONTACTS, nodes.size):
+            if native.get(nodes[k]) > 0.5:
+                return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def step(params, st, fb, ib, nodes) -> int:
+    """The Python loop's work after a JSBSim step, on the nodes (``jsbsim_native``): the 24 reads, the
+    housekeeping, ``after_run`` and, unless the flight is over, the 6 writes for the next step."""
+    g = native.get
+    north, east, agl, alpha = g(nodes[0]), g(nodes[1]), g(nodes[2]), g(nodes[3])
+    beta, phi, theta, alphadot = g(nodes[4]), g(nodes[5]), g(nodes[6]), g(nodes[7])
+    betadot, phidot, vt, rho = g(nodes[8]), g(nodes[9]), g(nodes[10]), g(nodes[11])
+    vn, ve, vd, u, v, w = g(nodes[12]), g(nodes[13]), g(nodes[14]), g(nodes[15]), g(nodes[16]), g(nodes[17])
+    udot, vdot, wdot = g(nodes[18]), g(nodes[19]), g(nodes[20])
+    p_rate, q_rate, r_rate = g(nodes[21]), g(nodes[22]), g(nodes[23])
+    touching = _housekeeping(nodes, _v1(fb, ib, FLOATS), _v1(ib, ib, INTS), agl, rho)
+    wn_ft, we_ft, wd_ft, elevator, aileron, rudder, go = after_run(
+        params, st, fb, ib, touching, north, east, agl, alpha, beta, phi, theta, alphadot, betadot,
+        phidot, vt, rho, vn, ve, vd, u, v, w, udot, vdot, wdot, p_rate, q_rate, r_rate,
+    )  # fmt: skip
+    if go != FLIGHT_DONE:
+        native.put(nodes[N_WIND], wn_ft)
+        native.put(nodes[N_WIND + 1], we_ft)
+        native.put(nodes[N_WIND + 2], wd_ft)
+        native.put(nodes[N_SURFACES], elevator)
+        native.put(nodes[N_SURFACES + 1], aileron)
+        native.put(nodes[N_SURFACES + 2], rudder)
+    return go
+
+
 # ---------------------------------------------------------------------------------------------------
 # The Python side: JSBSim's calls, the backend's housekeeping, and the chunks' feed and drain.
 
@@ -250,7 +310,7 @@ def fly(rollout, batch) -> None:
     """Fly ``rollout`` (an ``engine._Rollout`` of a JSBSim scenario) to its end on ``batch`` (its
     one-roll-out ``engine._Batch``, whose arrays it moves into the kernels' buffers), its log going to
     ``rollout.take_log`` chunk by chunk."""
-    from soarlab.errors import BackendError
+    from soarlab.aircraft.jsbsim_backend import CONTACT_CHECK_M
 
     aircraft = rollout.flight.aircraft
     timing = rollout.scenario.timing
@@ -263,6 +323,11 @@ def fly(rollout, batch) -> None:
     floats[F_DT] = aircraft.dt_s
     floats[F_X0], floats[F_Y0] = aircraft._origin
     floats[F_RHO] = aircraft._density()
+    floats[F_RHO_TARGET] = np.nan if aircraft._rho_target is None else aircraft._rho_target
+    floats[F_SEA_LEVEL_PRESSURE] = aircraft._sea_level_pressure
+    floats[F_PRESSURE_SCALE] = aircraft._pressure_scale
+    floats[F_CONTACT_CHECK] = CONTACT_CHECK_M
+    ints[I_GROUND_ON] = aircraft._ground_reactions_on
     rows = {name: getattr(batch, name)[0] for name in ("theta", "phi_prev", "lanes", "noise", "uniforms")}
     rows |= {name: getattr(batch, name)[0] for name in ("traj", "theta_log", "therm", "acting", "F", "q")}
     rows |= {"eff": batch.eff[0], "work": aircraft._work, "floats": floats, "gen": batch.gen[0], "ints": ints}
@@ -305,6 +370,57 @@ def fly(rollout, batch) -> None:
         jk.STATUS_NAMES.index(state.status.name), state.alpha_air_rad, state.beta_air_rad,
     )  # fmt: skip
     wind = (wn * FT_PER_M, we * FT_PER_M, -wu * FT_PER_M)  # as reset injected it
+    nodes, why = _nodes(aircraft) if NATIVE_NODES else (None, None)
+    if why is not None:
+        warnings.warn(f"soarlab: JSBSim's nodes through Python calls, a quarter slower: {why}", stacklevel=2)
+    if nodes is None:
+        _python_loop(aircraft, params, st, fb, ib, go, wind, surfaces, drain, feed)
+    else:
+        _native_loop(aircraft, params, st, fb, ib, nodes, go, wind, surfaces, drain, feed)
+        aircraft._pressure_scale = float(floats[F_PRESSURE_SCALE])  # the backend's housekeeping goes on
+        aircraft._ground_reactions_on = bool(ints[I_GROUND_ON])  # from where this loop left it
+    drain()
+    aircraft._state = None  # its own step() would not know where this loop left JSBSim: reset() first
+
+
+NATIVE_NODES = True
+"""Whether ``fly`` reads and writes JSBSim's nodes from compiled code where ``jsbsim_native`` can (False:
+through the Python wrapper, as the backend does; the tests fly both and find the same bits)."""
+
+
+def _nodes(aircraft) -> tuple[np.ndarray | None, str | None]:
+    """The addresses ``step`` uses (``N_*``), or why there are none."""
+    reads = [getter.__self__ for getter in (*aircraft._loop_getters, *aircraft._state_getters)]
+    writes = [setter.__self__ for setter in (*aircraft._set_wind, *aircraft._set_surfaces)]
+    housekeeping = [aircraft._w["sea_level_pressure"], aircraft._w["ground_reactions"]]
+    contacts = [getter.__self__ for getter in aircraft._contacts]
+    return native.addresses([*reads, *writes, *housekeeping, *contacts])
+
+
+def _native_loop(aircraft, params, st, fb, ib, nodes, go, wind, surfaces, drain, feed) -> None:
+    """JSBSim's steps from Python, everything between them one compiled ``step`` call."""
+    from soarlab.errors import BackendError
+
+    for name, value in zip(("wind_north", "wind_east", "wind_down"), wind, strict=True):
+        aircraft._w[name].set_double_value(value)
+    for name, value in zip(("elevator", "aileron", "rudder"), surfaces, strict=True):
+        aircraft._w[name].set_double_value(value)
+    run = aircraft.fdm.run
+    compiled_step = entry_point(step, params, st, fb, ib, nodes)
+    while go != FLIGHT_DONE:
+        if not run():
+            raise BackendError("jsbsim: FGFDMExec.run() reported the simulation terminated")
+        go = compiled_step(params, st, fb, ib, nodes)
+        if go == CHUNK_DONE:
+            drain()
+            feed()
+            go = GO_ON
+
+
+def _python_loop(aircraft, params, st, fb, ib, go, wind, surfaces, drain, feed) -> None:
+    """JSBSim's steps, reads and writes from Python, the rest one compiled ``after_run`` call."""
+    from soarlab.errors import BackendError
+
     set_north, set_east, set_down = aircraft._set_wind
     set_elevator, set_aileron, set_rudder = aircraft._set_surfaces
     run = aircraft.fdm.run
@@ -338,5 +454,3 @@ def fly(rollout, batch) -> None:
             drain()
             feed()
             go = GO_ON
-    drain()
-    aircraft._state = None  # its own step() would not know where this loop left JSBSim: reset() first

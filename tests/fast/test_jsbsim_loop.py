@@ -3,14 +3,24 @@ backend for the same seeds: every log column (the backend's own included), the t
 log and the summary, with no deviation at all, at 1 kHz and at 100 Hz with substeps, in either command
 frame, on both airframes, for any chunk length, and for flights that complete, land or fail. The
 reference flies with the plain Python field (``compiled_wind=False``), so the field's kernel is
-checked too."""
+checked too. The loop reads and writes JSBSim's nodes from compiled code (``jsbsim_native``); the
+flights that exercise every read, write and the housekeeping fly with the Python calls too."""
 
 from __future__ import annotations
+
+import pytest
 
 from soarlab import batch, fast, runs, sim
 from soarlab.aircraft.base import FlightStatus
 from soarlab.errors import SoarlabError
+from soarlab.fast import jsbsim_loop
 from soarlab.fast.jsbsim_loop import BACKEND_COLUMNS
+
+
+@pytest.fixture(params=["compiled node calls", "Python node calls"])
+def node_calls(request, monkeypatch):
+    monkeypatch.setattr(jsbsim_loop, "NATIVE_NODES", request.param == "compiled node calls")
+    return request.param
 
 
 def _reference(flown, out_dir):
@@ -41,7 +51,7 @@ def _compare(lab, flown, tmp_path, **options):
     return traj, result
 
 
-def test_the_paper_setting_at_1_khz(lab, tmp_path):
+def test_the_paper_setting_at_1_khz(lab, tmp_path, node_calls):
     """thermal_birth on the twin: one JSBSim step per control step, noise, the learner at 1 kHz."""
     flown = lab.scenario("thermal_birth", "duration_s=3", backend="jsbsim")
     traj, result = _compare(lab, flown, tmp_path)
@@ -67,13 +77,22 @@ def test_100_hz_control_substeps_air_frame_exploration_and_small_chunks(lab, tmp
     assert 0.2 < result.trajectory["exploratory"].mean() < 0.4
 
 
-def test_a_flight_that_ends_on_the_ground(lab, tmp_path):
+def test_a_flight_that_ends_on_the_ground(lab, tmp_path, node_calls):
     flown = lab.scenario(
         "thermal_birth", "duration_s=30", "initial.z_m=8", "initial.gamma_deg=-5", backend="jsbsim"
     )
     traj, result = _compare(lab, flown, tmp_path)
     assert result.status is FlightStatus.GROUND_CONTACT and result.t_end_s < 30.0
     assert traj["t_s"].iloc[-1] == result.t_end_s  # the final state was logged
+
+
+@pytest.mark.parametrize("name", ["thermal_birth", "sgs126_thermal_birth"])
+def test_the_node_calls_are_compiled_on_both_airframes(lab, name):
+    """Otherwise every JSBSim batch silently takes the Python calls, a quarter slower."""
+    flight = sim.build(lab.scenario(name, backend="jsbsim"))
+    nodes, why = jsbsim_loop._nodes(flight.aircraft)
+    assert why is None
+    assert nodes.size == jsbsim_loop.N_CONTACTS + len(flight.aircraft._contacts) > jsbsim_loop.N_CONTACTS
 
 
 def test_the_bundled_full_size_glider(lab, tmp_path):
