@@ -41,9 +41,7 @@ import json
 import sys
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, Final
 
@@ -55,12 +53,10 @@ from soarlab.control.q_learning import save_theta
 from soarlab.errors import ParameterError, SoarlabError
 from soarlab.scenario.schema import Scenario
 from soarlab.study.__main__ import RESULTS_DIR, baselines
-from soarlab.study.conditions import death_time_s
 from soarlab.study.criteria import BASELINES, cells, evaluate
 from soarlab.study.sweep import (
     Sweep,
-    _fly_reference,
-    _row,
+    fly_rollouts,
     load_sweep,
     run_sweep,
     scenario_digest,
@@ -215,22 +211,7 @@ def fly_rows(flown: Sequence[Scenario], name: str, cond: str, *, workers: int = 
     compiled engine when it can fly them, else through ``soarlab.sim``."""
     import pandas as pd
 
-    from soarlab.fast import engine
-
-    t_death = death_time_s(flown[0])
-    if engine.unsupported_reason(flown[0]) is None:
-        results = engine.fly(flown, keep_trajectory=True, parallel=workers > 1)
-        rows = [
-            _row(i, s, r.status.value, r.error, r.trajectory, t_death)
-            for i, (s, r) in enumerate(zip(flown, results, strict=True))
-        ]
-    elif workers <= 1:
-        rows = [_fly_reference(i, s, t_death) for i, s in enumerate(flown)]
-    else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            rows = [
-                f.result() for f in [pool.submit(_fly_reference, i, s, t_death) for i, s in enumerate(flown)]
-            ]
+    rows = fly_rollouts(flown, workers=workers)
     frame = pd.DataFrame(rows).assign(variant=name, condition=cond)
     frame["error"] = frame["error"].fillna("").astype(str)
     return frame

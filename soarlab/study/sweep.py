@@ -155,17 +155,23 @@ def scenario_digest(scenario: Scenario) -> str:
 def fly_cell(scenario: Scenario, n_rollouts: int, *, workers: int = 2) -> list[dict[str, Any]]:
     """Rows of roll-outs ``0 .. n-1`` of ``scenario``: seed, flight status, error, condition metrics."""
     from soarlab.batch import rollout_scenario
+
+    return fly_rollouts([rollout_scenario(scenario, i) for i in range(n_rollouts)], workers=workers)
+
+
+def fly_rollouts(flown: Sequence[Scenario], *, workers: int = 2) -> list[dict[str, Any]]:
+    """``fly_cell``'s rows of the roll-out scenarios ``flown`` (``rollout`` 0 .. n-1, in their order, the
+    death time the first one's): on the compiled engine when it can fly them, else through
+    ``soarlab.sim``, over ``workers`` processes."""
     from soarlab.fast import engine
 
-    flown = [rollout_scenario(scenario, i) for i in range(n_rollouts)]
-    t_death = death_time_s(scenario)
-    if engine.unsupported_reason(scenario) is None:
+    t_death = death_time_s(flown[0])
+    if engine.unsupported_reason(flown[0]) is None:
         results = engine.fly(flown, keep_trajectory=True, parallel=workers > 1)
-        rows = [
+        return [
             _row(i, s, r.status.value, r.error, r.trajectory, t_death)
             for i, (s, r) in enumerate(zip(flown, results, strict=True))
         ]
-        return rows
     if workers <= 1:
         return [_fly_reference(i, s, t_death) for i, s in enumerate(flown)]
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
