@@ -9,8 +9,9 @@ speed drifts during the run can only lower the ratios. Each rate is the best of 
 timings (this machine may be shared: the load average is printed with the table). The point-mass
 measurements all fly the same setting: ``scenarios/long_flight.yaml`` with N = 16 respawning thermals
 (zi 1200-1400 m, so that 16 fit the arena), RK4, the Q-learner under the arena guard, control and
-physics at 1 kHz, default seeds of ``soarlab.batch`` roll-outs. Batched rates are roll-out-steps per
-second of wall time, end to end (building K roll-outs included).
+physics at 1 kHz, default seeds of ``soarlab.batch`` roll-outs (one row flies it without the thermals,
+to show what the field costs). Batched rates are roll-out-steps per second of wall time, end to end
+(building K roll-outs included).
 
 The table also gives every rate per CPU-second (summed over threads), which other processes' load
 hardly changes: on a shared machine, compare those for single-threaded rows; batches are parallel over
@@ -150,8 +151,8 @@ def reference_loop(duration_s: float, backend: str | None = None) -> Callable[[]
     return work
 
 
-def fast_batch(k: int, duration_s: float, backend: str | None = None) -> Callable[[], int]:
-    base = scenario(duration_s, backend=backend)
+def fast_batch(k: int, duration_s: float, backend: str | None = None, *overrides: str) -> Callable[[], int]:
+    base = scenario(duration_s, *overrides, backend=backend)
     flown = [batch.rollout_scenario(base, i) for i in range(k)]
     fast.fly([scenario(0.01, backend=backend)])  # load (or compile) the kernels, untimed
 
@@ -322,6 +323,11 @@ def main(argv: list[str] | None = None) -> int:
     add("bare JSBSim fdm.run(), bundled sgs126, 1 kHz", bare_jsbsim(int(50_000 * scale), "sgs126"))
     add("reference loop (soarlab.sim), point mass", reference_loop(5.0 * scale), note="5 s flight")
     add("fast, single roll-out", fast_batch(1, 100.0 * scale), "single", note="end to end")
+    add(
+        "fast, single roll-out without thermals",
+        fast_batch(1, 100.0 * scale, None, "atmosphere.thermals.count=0"),
+        note="what the field costs: the row above minus this one (per step: 1/rate)",
+    )
     for k, duration in ((1, 100.0), (10, 100.0), (50, 40.0), (500, 10.0)):
         note = f"roll-out-steps/s, {duration * scale:g} s roll-outs, end to end"
         add(f"fast, batch of K = {k} in lockstep", fast_batch(k, duration * scale), f"batch {k}", note)
