@@ -82,3 +82,22 @@ def test_what_is_not_a_node_wrapper_is_refused():
 def test_no_nodes_is_an_empty_array():
     found, why = native.addresses([])
     assert why is None and found.dtype == np.int64 and found.size == 0
+
+
+def test_another_jsbsim_release_is_refused(monkeypatch):
+    """The layout is known for the pinned release only: another version gets the Python calls."""
+    import jsbsim
+
+    monkeypatch.setattr(jsbsim, "__version__", "1.2.1")
+    why = native._symbols.__wrapped__()
+    assert why == "jsbsim 1.2.1 is installed; the node layout is known for 1.3.3"
+
+
+def test_an_address_that_reads_otherwise_is_refused(monkeypatch):
+    """The check behind every address: a compiled read that differs from the wrapper's refuses them."""
+    fdm = bare_fdm("beeler_glider", 1e-3)
+    nodes = _nodes(fdm, ["velocities/vt-fps", "attitude/phi-rad"])
+    monkeypatch.setattr(native, "_read_all", lambda found: np.array([52.5, 7.0]))
+    found, why = native.addresses(nodes)
+    assert found is None
+    assert why.startswith("node /fdm/jsbsim/velocities/vt-fps reads 52.5 compiled, 52.49")
