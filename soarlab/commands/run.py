@@ -8,6 +8,10 @@ import sys
 
 from soarlab.commands._common import add_scenario_arguments, load_from_args
 
+ENGINES = ("reference", "fast")
+TIP_AFTER_S = 10.0
+"""A reference run longer than this (wall clock) that the fast engine could fly ends with a tip."""
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -21,6 +25,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "invalid file writes nothing. Ctrl-C leaves readable logs and a manifest marked incomplete."
         ),
     )
+    parser.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="reference",
+        help="reference (default): the readable simulation loop, soarlab.sim; fast: the compiled engine "
+        "soarlab.batch and sweep use, the same run directory bit for bit and 30-80x faster after a "
+        "one-off compilation of about 40 s (the Q-learner only; it says when it cannot fly a scenario)",
+    )
     add_scenario_arguments(parser)
     parser.add_argument(
         "--out", default=None, metavar="DIR", help="run directory (default: runs/<id>-<backend>-seed<seed>)"
@@ -31,24 +43,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace) -> int:
-    from soarlab import runs, sim
+    from soarlab import fast, runs, sim
+    from soarlab.errors import ParameterError
 
     scenario = load_from_args(args)
     flight = sim.build(scenario)  # every parameter checked before any file is written
+    unsupported = fast.unsupported_reason(scenario)
+    if args.engine == "fast" and unsupported is not None:
+        raise ParameterError(
+            f"--engine fast: cannot fly scenario {scenario.id!r}: {unsupported}; use --engine reference"
+        )
     run_dir = runs.prepare_run_dir(args.out, f"{scenario.id}-{scenario.backend}-seed{scenario.seed}")
-    result = sim.run(
-        scenario,
-        run_dir,
-        progress=not args.no_progress and sys.stderr.isatty(),
-        figures=False if args.no_figures else None,
-        flight=flight,
-    )
-    print(format_summary(scenario, result))
+    progress = not args.no_progress and sys.stderr.isatty()
+    figures = False if args.no_figures else None
+    if args.engine == "fast":
+        summary = fast.run(scenario, run_dir, figures=figures, progress=progress)
+    else:
+        summary = sim.run(scenario, run_dir, progress=progress, figures=figures, flight=flight).summary
+    print(format_summary(scenario, summary, run_dir))
+    if args.engine == "reference" and unsupported is None and summary["wall_time_s"] > TIP_AFTER_S:
+        print("  tip           --engine fast flies this scenario to the same bits in a fraction of the time")
     return 0
 
 
-def format_summary(scenario, result) -> str:
-    s = result.summary
+def format_summary(scenario, s: dict, run_dir) -> str:
+    """The summary a person reads after ``soarlab run``: flight, altitude, energy, circling, attitude."""
     lines = [
         f"soarlab run: {scenario.id} on {scenario.backend}, controller {scenario.controller.type}, "
         f"seed {scenario.seed}",
@@ -66,7 +85,7 @@ def format_summary(scenario, result) -> str:
     if "mean_reward_mps" in s:
         lines.append(f"  reward        mean {s['mean_reward_mps']:+.4f} m/s")
     lines.append(f"  speed         {s['steps_per_s']:.0f} control steps/s ({s['wall_time_s']:.1f} s wall)")
-    lines.append(f"  run directory {result.run_dir}")
+    lines.append(f"  run directory {run_dir}")
     return "\n".join(lines)
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
@@ -115,13 +115,17 @@ def fly(
     out_dirs: Sequence[Path] | None = None,
     parallel: bool | None = None,
     chunk_steps: int = DEFAULT_CHUNK_STEPS,
+    on_progress: Callable[[float], None] | None = None,
 ) -> list[FastResult]:
     """Fly every scenario (one roll-out each, all in lockstep) and return their results in order.
 
     With ``out_dirs``, roll-out k also writes ``out_dirs[k]`` as ``soarlab.sim.run`` does (manifest,
-    trajectory, thermals, theta, theta_final.json, summary.json; no figures). ``parallel`` (default:
-    when there are several roll-outs) spreads them over the cores. A roll-out stopped by a soarlab
-    error (non-finite Q-values, say) has ``error`` set; the others fly on.
+    trajectory, thermals, theta, theta_final.json, summary.json; no figures); an interruption
+    (Ctrl-C) leaves each one's logs so far readable and its manifest marked ``incomplete``, then
+    re-raises. ``parallel`` (default: when there are several roll-outs) spreads them over the cores.
+    A roll-out stopped by a soarlab error (non-finite Q-values, say) has ``error`` set; the others fly
+    on. ``on_progress(t_s)`` is called after every chunk with the simulated time the slowest flying
+    roll-out has reached.
     """
     if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, int) or chunk_steps < 1:
         raise ParameterError(f"chunk_steps: expected an integer >= 1, got {chunk_steps!r}")
@@ -141,6 +145,19 @@ def fly(
         )
         for k, scenario in enumerate(scenarios)
     ]
+    try:
+        ends = _fly_rollouts(rollouts, chunk_steps, parallel, on_progress)
+    except KeyboardInterrupt:
+        for rollout in rollouts:
+            if rollout.writers is not None and not rollout.closed:
+                _abandon_run_dir(rollout, "interrupted by the user (Ctrl-C)")
+        raise
+    wall_s = (time.perf_counter() - started) / len(rollouts)
+    return [rollout.finish(*ends[k], wall_s) for k, rollout in enumerate(rollouts)]
+
+
+def _fly_rollouts(rollouts, chunk_steps: int, parallel: bool | None, on_progress) -> list:
+    """``fly``'s flying: each roll-out's final state row and theta, in order."""
     # The point-mass roll-outs fly in lockstep; the JSBSim ones one after the other, each with its own
     # JSBSim (jsbsim_loop), through the same batch arrays.
     ends: list[tuple[np.void, np.ndarray] | None] = [None] * len(rollouts)
@@ -153,15 +170,16 @@ def fly(
             batch.feed()
             advance(*batch.kernel_arguments())
             batch.drain()
+            if on_progress is not None:
+                on_progress(batch.slowest_t_s())
         for i, k in enumerate(lockstep):
             ends[k] = (batch.st[i], batch.theta[i])
     for k, rollout in enumerate(rollouts):
         if rollout.jsbsim:
             batch = _Batch([rollout], chunk_steps)
-            jsbsim_loop.fly(rollout, batch)
+            jsbsim_loop.fly(rollout, batch, on_progress)
             ends[k] = (batch.st[0], batch.theta[0])
-    wall_s = (time.perf_counter() - started) / len(rollouts)
-    return [rollout.finish(*ends[k], wall_s) for k, rollout in enumerate(rollouts)]
+    return ends
 
 
 def fly_one(scenario: Scenario, **options: Any) -> FastResult:
@@ -172,10 +190,26 @@ def fly_one(scenario: Scenario, **options: Any) -> FastResult:
     return result
 
 
-def run(scenario: Scenario, out_dir: Path, *, figures: bool | None = None) -> dict[str, Any]:
+def run(
+    scenario: Scenario, out_dir: Path, *, figures: bool | None = None, progress: bool = False
+) -> dict[str, Any]:
     """``soarlab.sim.run`` on the fast engine: write the run directory ``out_dir`` (figures as ``sim.run``
-    decides them: ``figures`` or else the scenario's ``logging.figures``) and return the summary."""
-    result = fly([scenario], out_dirs=[Path(out_dir)], parallel=False)[0]
+    decides them: ``figures`` or else the scenario's ``logging.figures``; a progress bar with
+    ``progress``) and return the summary. Ctrl-C leaves readable logs and an incomplete manifest."""
+    bar = sim._progress_bar(scenario, enabled=progress)
+    reached = [0.0]
+
+    def advance(t_s: float) -> None:
+        bar.update(t_s - reached[0])
+        reached[0] = t_s
+
+    try:
+        result = fly(
+            [scenario], out_dirs=[Path(out_dir)], parallel=False, on_progress=None if bar is None else advance
+        )[0]
+    finally:
+        if bar is not None:
+            bar.close()
     if result.error:
         raise SoarlabError(f"error: {result.error}")
     if scenario.logging.figures if figures is None else figures:
@@ -310,6 +344,7 @@ class _Rollout:
         self.thermal_rows: list[tuple[float, ...]] | None = [] if keep_thermals else None
         self.out_dir = out_dir
         self.writers = None if out_dir is None else _open_run_dir(self, out_dir)
+        self.closed = False
 
     # -- inputs of a chunk -----------------------------------------------------------------------------
 
@@ -399,6 +434,7 @@ class _Rollout:
         }
         if self.writers is not None:
             _close_run_dir(self, summary, theta_final, status, error)
+            self.closed = True
         return FastResult(
             scenario=self.scenario,
             status=status,
@@ -655,6 +691,12 @@ class _Batch:
     def all_done(self) -> bool:
         return bool(np.all(self.st["done"]))
 
+    def slowest_t_s(self) -> float:
+        """The simulated time of the roll-out furthest behind, among those still flying (else the end
+        of the longest)."""
+        flying = self.st["done"] == 0
+        return float(np.min(self.st["t_s"][flying]) if flying.any() else np.max(self.st["t_s"]))
+
     def feed(self) -> None:
         """Noise rows and exploration uniforms for the next chunk of every roll-out still flying."""
         self.flying = self.st["done"] == 0
@@ -709,6 +751,21 @@ def _open_run_dir(rollout: _Rollout, out_dir: Path) -> dict[str, Any]:
         "thermals": runs.TableWriter(out_dir / "thermals", sim.THERMAL_COLUMNS, fmt),
         "theta": runs.TableWriter(out_dir / "theta", theta_columns, fmt),
     }
+
+
+def _abandon_run_dir(rollout: _Rollout, reason: str) -> None:
+    """An interrupted roll-out's run directory: its logs so far closed (readable), its manifest marked
+    incomplete with ``reason``."""
+    from soarlab import runs
+
+    tables = {name: writer.close().name for name, writer in rollout.writers.items()}
+    runs.atomic_write_json(
+        rollout.out_dir / runs.MANIFEST,
+        runs.manifest(
+            rollout.resolved, status="incomplete", reason=reason, tables=tables, engine="soarlab.fast"
+        ),
+    )
+    rollout.closed = True
 
 
 def _close_run_dir(

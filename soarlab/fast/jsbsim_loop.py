@@ -306,10 +306,11 @@ def _flatten(arrays: dict[str, np.ndarray], parts, dtype, header: int) -> tuple[
     return buffer, views, entries
 
 
-def fly(rollout, batch) -> None:
+def fly(rollout, batch, on_progress=None) -> None:
     """Fly ``rollout`` (an ``engine._Rollout`` of a JSBSim scenario) to its end on ``batch`` (its
     one-roll-out ``engine._Batch``, whose arrays it moves into the kernels' buffers), its log going to
-    ``rollout.take_log`` chunk by chunk."""
+    ``rollout.take_log`` chunk by chunk, and the simulated time reached to ``on_progress`` (if given)
+    after each."""
     from soarlab.aircraft.jsbsim_backend import CONTACT_CHECK_M
 
     aircraft = rollout.flight.aircraft
@@ -361,6 +362,8 @@ def fly(rollout, batch) -> None:
             batch.theta_log[0, : batch.theta_n[0]],
             batch.therm[0, : batch.therm_n[0]],
         )
+        if on_progress is not None:
+            on_progress(float(st[0]["t_s"]))
 
     feed()
     values = tuple(state[4:15])  # V_mps .. airspeed_mps, in AircraftState's order
