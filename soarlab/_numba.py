@@ -30,8 +30,9 @@ SOURCES = (
 def sources_digest() -> str:
     digest = hashlib.sha256()
     for name in SOURCES:
-        digest.update(name.encode())
-        digest.update((_PACKAGE / name).read_bytes())
+        text = (_PACKAGE / name).read_bytes()
+        digest.update(name.encode() + b"\0" + len(text).to_bytes(8, "little"))  # no text moves across files
+        digest.update(text)
     return digest.hexdigest()
 
 
