@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import math
 import sys
+import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
+import jsbsim
 import numpy as np
 import pytest
 
@@ -72,6 +74,20 @@ def settle_time(t: np.ndarray, y: np.ndarray, target: float, band: float) -> flo
     """Time after which ``y`` stays within ``band`` of ``target``."""
     outside = np.nonzero(np.abs(y - target) > band)[0]
     return 0.0 if len(outside) == 0 else float(t[outside[-1]])
+
+
+EARTH_RATE_RADPS = 7.292115e-5
+"""JSBSim's Earth rotation rate (FGInertia's RotationRate, the WGS84 value)."""
+
+
+def apparent_gravity_mps2(fdm) -> float:
+    """The gravity a steady flight in JSBSim balances: its gravitation where the aircraft is
+    (``accelerations/gravity-ft_sec2``, 9.822 m/s^2 at 45 deg) less the centrifugal acceleration of
+    Earth's rotation along the vertical, Omega^2 d cos(latitude), d the distance from Earth's axis
+    (9.805 m/s^2 at 45 deg and 300 m; the point mass's G_MPS2 is 9.81)."""
+    axis_ft = math.hypot(fdm["position/ecef-x-ft"], fdm["position/ecef-y-ft"])
+    centrifugal_fps2 = EARTH_RATE_RADPS**2 * axis_ft * math.cos(fdm["position/lat-geod-rad"])
+    return (fdm["accelerations/gravity-ft_sec2"] - centrifugal_fps2) * M_PER_FT
 
 
 # -- frames ----------------------------------------------------------------------------------------
@@ -260,9 +276,10 @@ def test_coordinated_turn_radius_is_v_squared_over_g_tan_mu(calm):
     V, gamma = np.mean(column(window, "V_mps")), np.mean(column(window, "gamma_rad"))
     turned = np.sum(np.remainder(np.diff(column(window, "chi_rad")) + math.pi, 2 * math.pi) - math.pi)
     radius = V * math.cos(gamma) / (turned / (window[-1].t_s - window[0].t_s))
-    g = 9.806  # JSBSim's gravity less the centrifugal term at 45 deg latitude
-    assert radius == pytest.approx(V**2 * math.cos(gamma) / (g * math.tan(mu)), rel=0.05)
-    assert radius == pytest.approx(V**2 * math.cos(gamma) / (g * math.tan(mu)), rel=0.01)
+    # JSBSim's g, not the point mass's: G_MPS2 would be 0.05 % off. Measured error 2.0e-4; the rest is
+    # mostly the Coriolis term, 2 Omega V against g tan(mu): about 4e-4, averaging out over the turns.
+    g = apparent_gravity_mps2(calm.fdm)
+    assert radius == pytest.approx(V**2 * math.cos(gamma) / (g * math.tan(mu)), rel=2e-3)
     errors = logs[-1]
     assert abs(errors["mu_error_rad"]) < 0.05 * RAD_PER_DEG
     assert abs(errors["beta_error_rad"]) < 0.05 * RAD_PER_DEG
@@ -281,11 +298,17 @@ def test_airspeed_hold_replaces_the_alpha_hold():
 
 
 def test_ground_contact_ends_the_flight(calm):
-    states, _ = fly(calm, lambda t: Command(ALPHA), steady_glide_initial(BEELER, ALPHA, z_m=2.0), 20.0)
+    start = steady_glide_initial(BEELER, ALPHA, z_m=2.0)
+    states, _ = fly(calm, lambda t: Command(ALPHA), start, 20.0)
     last = states[-1]
     assert last.status is FlightStatus.GROUND_CONTACT
-    assert -0.05 < last.z_m < 0.1
-    assert last.t_s == pytest.approx(2.0 / 0.705, rel=0.1)  # the glide's sink rate
+    sink_mps = -start.V_mps * math.sin(start.gamma_rad)  # the point mass's steady glide (MODELS.md §3)
+    # The lowest contact, BELLY, is 0.04 m under the CG (aircraft/beeler_glider/beeler_glider.xml) and
+    # the pitch is 1.6 deg: it touches within one step's sink of 0.04 cos(theta) m (measured 0.0369 m).
+    assert 0.04 - 1.5 * sink_mps * DT < last.z_m <= 0.04
+    # Height lost over time is the steady sink: the twin holds it to 0.02 % once settled (JSBSim's
+    # gravity), but sinks up to 0.2 % slower while its attitude settles; measured mean here -0.16 %.
+    assert (start.z_m - last.z_m) / last.t_s == pytest.approx(sink_mps, rel=5e-3)
     with pytest.raises(BackendError, match="ground_contact"):
         calm.step(Command(ALPHA), DT)
 
@@ -461,14 +484,56 @@ def test_sgs126_holds_a_coordinated_thirty_degree_turn(sgs126):
     V, gamma = np.mean(column(window, "V_mps")), np.mean(column(window, "gamma_rad"))
     turned = np.sum(np.remainder(np.diff(column(window, "chi_rad")) + math.pi, 2 * math.pi) - math.pi)
     radius = V * math.cos(gamma) / (turned / (window[-1].t_s - window[0].t_s))
-    assert radius == pytest.approx(V**2 * math.cos(gamma) / (9.806 * math.tan(mu)), rel=0.05)
+    # As for the Beeler twin (JSBSim's g; measured error 3.2e-4, the Coriolis term's size).
+    g = apparent_gravity_mps2(sgs126.fdm)
+    assert radius == pytest.approx(V**2 * math.cos(gamma) / (g * math.tan(mu)), rel=2e-3)
     for name in ("alpha_error_rad", "beta_error_rad", "mu_error_rad"):
         assert abs(logs[-1][name]) < 0.1 * RAD_PER_DEG, name
 
 
+SGS126_XML = Path(jsbsim.get_default_root_dir()) / "aircraft" / "sgs126" / "sgs126.xml"
+
+
+def model_coefficient(root: ElementTree.Element, name: str, x: float = 0.0) -> float:
+    """A JSBSim coefficient function's constant, or its table's value at ``x`` (linear between rows,
+    held beyond the ends, as JSBSim looks tables up); the qbar S (b, cbar) factors left out."""
+    (function,) = [f for f in root.iter("function") if f.get("name") == name]
+    table = function.find(".//tableData")
+    if table is None:
+        return float(function.find(".//value").text)
+    rows = np.array(table.text.split(), dtype=float).reshape(-1, 2)
+    return float(np.interp(x, rows[:, 0], rows[:, 1]))
+
+
+def sgs126_glide_ratio(alpha_rad: float, mach: float, gear_norm: float) -> float:
+    """CL / CD of the sgs126 model trimmed at ``alpha`` in a straight glide (beta, q, alphadot 0; flaps
+    and speed brake in; Mach under 0.7, no Mach drag), which in still air is horizontal speed over sink:
+    CL = CLalpha(alpha) + CLde de, CD = CD0(alpha) + CDi CL^2 + CDgear gear + CDde |de|, and the pitch
+    trim Cmalpha alpha + Cmde(M) de - (h / cbar) (CL sin(alpha) - CD cos(alpha)) = 0, h the height of
+    the aerodynamic reference point over the CG (its body-x force's moment), solved by iteration."""
+    root = ElementTree.parse(SGS126_XML).getroot()
+    c = {name: model_coefficient(root, f"aero/coefficient/{name}", alpha_rad) for name in ("CLalpha", "CD0")}
+    for name in ("CLde", "CDi", "CDgear", "CDde", "Cmalpha"):
+        c[name] = model_coefficient(root, f"aero/coefficient/{name}")
+    Cmde = model_coefficient(root, "aero/coefficient/Cmde", mach)
+    metrics, mass = root.find("metrics"), root.find("mass_balance")
+    aerorp, cg = metrics.find("location[@name='AERORP']"), mass.find("location[@name='CG']")
+    assert metrics.find("chord").get("unit") == "FT" and aerorp.get("unit") == cg.get("unit") == "IN"
+    h_per_cbar = (
+        (float(aerorp.find("z").text) - float(cg.find("z").text)) / 12.0 / float(metrics.find("chord").text)
+    )
+    de = 0.0
+    for _ in range(20):
+        CL = c["CLalpha"] + c["CLde"] * de
+        CD = c["CD0"] + c["CDi"] * CL**2 + c["CDgear"] * gear_norm + c["CDde"] * abs(de)
+        body_x = CL * math.sin(alpha_rad) - CD * math.cos(alpha_rad)
+        de = (c["Cmalpha"] * alpha_rad - h_per_cbar * body_x) / -Cmde
+    return CL / CD
+
+
 def test_sgs126_best_glide_alpha_in_its_parameter_file_is_the_flown_best(sgs126):
     best = sgs126.airframe.best_glide_alpha_rad()
-    ratios = []
+    ratios, expected = [], []
     for alpha in (best - 1.5 * RAD_PER_DEG, best, best + 1.5 * RAD_PER_DEG):
         states, _ = fly(
             sgs126, lambda t, a=alpha: Command(a), InitialState(z_m=800.0, V_mps=19.0, alpha_rad=alpha), 60.0
@@ -476,8 +541,14 @@ def test_sgs126_best_glide_alpha_in_its_parameter_file_is_the_flown_best(sgs126)
         window = states[-round(15.0 / DT) :]
         horizontal = column(window, "V_mps") * np.cos(column(window, "gamma_rad"))
         ratios.append(np.mean(horizontal) / -np.mean(column(window, "zdot_mps")))
+        fdm = sgs126.fdm
+        assert fdm["fcs/flap-pos-norm"] == 0.0 and fdm["fcs/speedbrake-pos-norm"] == 0.0
+        assert fdm["velocities/mach"] < 0.7
+        expected.append(sgs126_glide_ratio(alpha, fdm["velocities/mach"], fdm["gear/gear-pos-norm"]))
     assert ratios[1] > ratios[0] and ratios[1] > ratios[2]
-    assert 20.0 < ratios[1] < 30.0  # a Schweizer 1-26 class glide (about 23:1 published)
+    # Measured within 9e-5 of the model's (26.23 at best: better than the real 1-26's published 23:1,
+    # as the model flies at its empty weight); the rest is the phugoid's remnant and Earth rotation.
+    assert ratios == pytest.approx(expected, rel=1e-3)
 
 
 def test_default_command_frame_holds_the_inertial_angles_like_the_point_mass():

@@ -111,42 +111,81 @@ def test_sense_measures_and_ends_flights_as_the_backend_docstring_says():
     assert jk.STATUS_NAMES[jk.LOSS_OF_CONTROL] == "LOSS_OF_CONTROL"
 
 
+def reference_status(phi: float, theta: float, gamma: float) -> int:
+    """The backend docstring's flight end for a flying aircraft in calm air (alpha 0.05, beta 0.01 as
+    JSBSim reads them): |mu| above MU_LIMIT_RAD or |gamma| above GAMMA_LIMIT_RAD is a loss of control."""
+    banked_over = abs(jb.wind_axis_bank_rad(phi, theta, 0.05, 0.01)) > jb.MU_LIMIT_RAD
+    steep = abs(gamma) > jb.GAMMA_LIMIT_RAD
+    return jk.LOSS_OF_CONTROL if banked_over or steep else jk.FLYING
+
+
+def check_read_out(work, phi, theta, u, v, w, vn, ve, vd, udot, vdot, wdot, p, q, r, wn, we, wu, z) -> int:
+    """``read_out``'s state against the formulas written here in plain Python, to the bit, and its
+    status against ``reference_status``; returns the status."""
+    code, values, alpha_air, beta_air = jk.read_out(
+        work, False, 0.05, 0.01, phi, theta, 0.0, 0.0, 0.0, 50.0, z,
+        vn, ve, vd, u, v, w, udot, vdot, wdot, p, q, r, wn, we, wu,
+    )  # fmt: skip
+    vn, ve, vd = vn * M_PER_FT, ve * M_PER_FT, vd * M_PER_FT
+    V_ft = math.sqrt(u * u + v * v + w * w)
+    V = V_ft * M_PER_FT
+    horizontal = math.hypot(vn, ve)
+    alpha_i, beta_i, mu_i = jb.flight_angles_rad(phi, theta, u, v, w)
+    ax, ay, az = udot + q * w - r * v, vdot + r * u - p * w, wdot + p * v - q * u
+    ct = math.cos(theta)
+    a_down = (-math.sin(theta) * ax + math.sin(phi) * ct * ay + math.cos(phi) * ct * az) * M_PER_FT
+    Vdot = (u * udot + v * vdot + w * wdot) / V_ft * M_PER_FT
+    expected = (
+        V, math.atan2(-vd, horizontal), math.atan2(ve, vn), alpha_i, beta_i, mu_i, -vd,
+        (vd * Vdot - a_down * V) / (V * horizontal), z + V * V / (2.0 * G_MPS2), -vd + V * Vdot / G_MPS2,
+        math.sqrt((vn - wn) ** 2 + (ve - we) ** 2 + (vd + wu) ** 2),
+    )  # fmt: skip
+    assert all(same(e, g) for e, g in zip(expected, values, strict=True))
+    assert (alpha_air, beta_air) == (0.05, 0.01)
+    assert code == reference_status(phi, theta, expected[1])
+    return code
+
+
 def test_read_out_is_the_state_formulas_to_the_bit():
     """The inertial state from body velocities, rates and accelerations (ft, rad), as the backend's
     docstring states it, written here in plain Python."""
     work = jk.new_work(PARAMS, None, DT, (-0.5, 0.5))
     work[jk.AIR + 6] = 15.0
     rng = np.random.default_rng(8)
-    for _ in range(500):
+    banked_over = steep = 0
+    for k in range(500):
         phi, theta = rng.normal(0.0, [0.5, 0.2])
         u, v, w = rng.normal([52.0, 0.0, 3.0], [5.0, 1.0, 2.0])
         vn, ve, vd = rng.normal(0.0, [40.0, 40.0, 5.0])
+        if k % 25 == 0:  # nearly vertical: |gamma| > 89 deg wherever |vd| > horizontal / tan(1 deg)
+            vn, ve = 1e-3 * vn, 1e-3 * ve
         udot, vdot, wdot, p, q, r = rng.normal(0.0, [2.0, 1.0, 2.0, 0.3, 0.1, 0.2])
         wn, we, wu = rng.normal(0.0, 2.0, 3)
         z = rng.uniform(50.0, 500.0)
-        code, values, alpha_air, beta_air = jk.read_out(
-            work, False, 0.05, 0.01, phi, theta, 0.0, 0.0, 0.0, 50.0, z,
-            vn, ve, vd, u, v, w, udot, vdot, wdot, p, q, r, wn, we, wu,
-        )  # fmt: skip
-        vn, ve, vd = vn * M_PER_FT, ve * M_PER_FT, vd * M_PER_FT
-        V_ft = math.sqrt(u * u + v * v + w * w)
-        V = V_ft * M_PER_FT
-        horizontal = math.hypot(vn, ve)
-        alpha_i, beta_i, mu_i = jb.flight_angles_rad(phi, theta, u, v, w)
-        ax, ay, az = udot + q * w - r * v, vdot + r * u - p * w, wdot + p * v - q * u
-        ct = math.cos(theta)
-        a_down = (-math.sin(theta) * ax + math.sin(phi) * ct * ay + math.cos(phi) * ct * az) * M_PER_FT
-        Vdot = (u * udot + v * vdot + w * wdot) / V_ft * M_PER_FT
-        expected = (
-            V, math.atan2(-vd, horizontal), math.atan2(ve, vn), alpha_i, beta_i, mu_i, -vd,
-            (vd * Vdot - a_down * V) / (V * horizontal), z + V * V / (2.0 * G_MPS2), -vd + V * Vdot / G_MPS2,
-            math.sqrt((vn - wn) ** 2 + (ve - we) ** 2 + (vd + wu) ** 2),
-        )  # fmt: skip
-        assert all(same(e, g) for e, g in zip(expected, values, strict=True))
-        assert (alpha_air, beta_air) == (0.05, 0.01)
-        banked_over = abs(jb.wind_axis_bank_rad(phi, theta, 0.05, 0.01)) > jb.MU_LIMIT_RAD
-        steep = abs(expected[1]) > jb.GAMMA_LIMIT_RAD
-        assert code == (jk.LOSS_OF_CONTROL if banked_over or steep else jk.FLYING)
+        check_read_out(work, phi, theta, u, v, w, vn, ve, vd, udot, vdot, wdot, p, q, r, wn, we, wu, z)
+        banked_over += abs(jb.wind_axis_bank_rad(phi, theta, 0.05, 0.01)) > jb.MU_LIMIT_RAD
+        steep += abs(math.atan2(-vd, math.hypot(vn, ve))) > jb.GAMMA_LIMIT_RAD
+    assert banked_over >= 1 and steep >= 1  # both loss-of-control branches were compared
+
+
+@pytest.mark.parametrize(
+    "vn_fps,vd_fps,theta,expected",
+    [
+        (0.5, 60.0, -1.5, jk.LOSS_OF_CONTROL),  # a dive at gamma = -(90 - atan(0.5 / 60)) = -89.52 deg
+        (0.5, -60.0, 1.5, jk.LOSS_OF_CONTROL),  # the same climb
+        (1.5, 60.0, -1.5, jk.FLYING),  # -(90 - atan(1.5 / 60)) = -88.57 deg: inside the limit
+    ],
+)
+def test_read_out_ends_a_flight_steeper_than_the_gamma_limit(vn_fps, vd_fps, theta, expected):
+    """Wings level (phi 0: |mu| stays far under 80 deg), so only the flight-path angle can end it."""
+    work = jk.new_work(PARAMS, None, DT, (-0.5, 0.5))
+    gamma = math.atan2(-vd_fps, vn_fps)
+    assert (abs(gamma) > jb.GAMMA_LIMIT_RAD) == (expected == jk.LOSS_OF_CONTROL)
+    assert reference_status(0.0, theta, gamma) == expected
+    # The air-relative checks alone let it fly: a loss of control here is the gamma limit's.
+    assert jk.sense(work, False, 0.05, 0.01, 0.0, theta, 0.0, 0.0, 0.0, 50.0, 200.0) == jk.FLYING
+    body = (60.0, 0.0, 3.0, vn_fps, 0.0, vd_fps, 0.5, 0.0, 0.2, 0.0, 0.01, 0.0)  # u, v, w, vn .. r
+    assert check_read_out(work, 0.0, theta, *body, 0.0, 0.0, 0.0, 200.0) == expected
 
 
 def test_read_out_ends_a_non_finite_state():

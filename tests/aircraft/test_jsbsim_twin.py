@@ -13,7 +13,7 @@ from soarlab.aircraft import make_twin
 from soarlab.aircraft.airframes import BeelerAirframe, get_airframe
 from soarlab.aircraft.base import CalmAir, InitialState
 from soarlab.aircraft.twin_check import TWIN_CASES_DEG, twin_pair
-from soarlab.units import FT_PER_M, KG_PER_SLUG, M_PER_FT, RAD_PER_DEG
+from soarlab.units import FT_PER_M, G_MPS2, KG_PER_SLUG, M_PER_FT, RAD_PER_DEG
 
 BEELER = get_airframe("beeler_glider")
 XML_PATH = make_twin.twin_path("beeler_glider")
@@ -127,8 +127,9 @@ def test_twin_turns_like_the_point_mass(pairs):
     point_mass, twin = pairs[case]
     assert twin.sink_mps == pytest.approx(point_mass.sink_mps, rel=0.01)
     assert twin.radius_m == pytest.approx(point_mass.radius_m, rel=0.01)
-    # and the point mass's radius is the steady-turn relation R = V^2 cos(gamma) / (g tan mu)
+    # and the point mass's radius is the steady-turn relation R = V^2 cos(gamma) / (g tan mu), g the
+    # point mass's own (G_MPS2, MODELS.md §3)
     horizontal = point_mass.glide_ratio * point_mass.sink_mps
     cos_gamma = 1.0 / math.hypot(1.0, 1.0 / point_mass.glide_ratio)
-    expected = horizontal**2 / cos_gamma / (9.81 * math.tan(case[1] * RAD_PER_DEG))
+    expected = horizontal**2 / cos_gamma / (G_MPS2 * math.tan(case[1] * RAD_PER_DEG))
     assert point_mass.radius_m == pytest.approx(expected, rel=1e-4)
