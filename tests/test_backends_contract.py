@@ -44,9 +44,18 @@ def test_same_scenario_file_flies_on_each_backend(tmp_path: Path, backend: str):
     first = traj.iloc[0]
     assert (first["x_m"], first["y_m"], first["z_m"]) == pytest.approx((-150.0, 0.0, 300.0), abs=1e-6)
     assert first["V_mps"] == pytest.approx(15.0, abs=1e-6)
-    # In 2 s at about 15 m/s heading north the glider covers about 30 m north and stays on its line.
-    assert traj["x_m"].iloc[-1] - first["x_m"] == pytest.approx(30.0, rel=0.1)
-    assert abs(traj["y_m"].iloc[-1]) < 1.0
+    # The position integrates the logged velocity: north V cos(gamma) cos(chi), east V cos(gamma) sin(chi).
+    # The trapezoid over the 50 Hz rows is within 1e-4 m of the 1 kHz path here; 0.01 m leaves margin.
+    t, V = traj["t_s"].to_numpy(), traj["V_mps"].to_numpy()
+    gamma, chi = traj["gamma_rad"].to_numpy(), traj["chi_rad"].to_numpy()
+    horizontal = V * np.cos(gamma)
+    for column, start, rate in (
+        ("x_m", -150.0, horizontal * np.cos(chi)),
+        ("y_m", 0.0, horizontal * np.sin(chi)),
+    ):
+        integral = np.concatenate([[0.0], np.cumsum(np.diff(t) * (rate[1:] + rate[:-1]) / 2)])
+        assert np.max(np.abs(traj[column].to_numpy() - (start + integral))) < 0.01, column
+    assert abs(traj["y_m"].iloc[-1]) < 1.0  # heading north, it stays on its line
 
 
 @pytest.mark.parametrize("backend", ["pointmass", "jsbsim"])

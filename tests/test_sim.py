@@ -201,8 +201,14 @@ def test_cli_run_prints_the_summary_and_writes_figures(tmp_path: Path, capsys):
     assert sorted(p.name for p in (out / "figures").glob("*.png")) == [
         "ground_track.png", "theta.png", "timeseries.png", "trajectory_3d.png",
     ]  # fmt: skip
-    theta = json.loads((out / "theta_final.json").read_text())
-    assert theta  # the learner's final parameters are saved for warm starts
+    # The learner's final parameters are saved for warm starts: the theta log's last row, at the end.
+    saved = json.loads((out / "theta_final.json").read_text())
+    log = runs.read_table(out, "theta")
+    assert saved["shape"] == [15] and log.columns.tolist() == ["t_s", *(f"theta_{i}" for i in range(15))]
+    assert log["t_s"].iloc[-1] == summary["t_end_s"]
+    history = log.drop(columns="t_s").to_numpy()
+    assert np.array_equal(np.array(saved["theta"]), history[-1])
+    assert not np.array_equal(history[0], history[-1])  # it learned: the first row would not do
 
 
 def test_validate_builds_without_writing(tmp_path: Path, capsys, monkeypatch):

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from soarlab.atmosphere.lifecycle import life_coefficient
@@ -66,6 +66,8 @@ def test_broadcasts_over_thermals() -> None:
         assert c[:, j] == pytest.approx(life_coefficient(t.ravel(), T0, T_OFF, T_LIFE, float(x)), abs=0.0)
 
 
+# No deadline: a wall-clock limit per example fails under load; derandomised: the same examples every run.
+@settings(deadline=None, derandomize=True)
 @given(
     t0=st.floats(-100.0, 100.0),
     t_off=st.floats(0.0, 500.0),

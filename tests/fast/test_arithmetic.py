@@ -9,6 +9,8 @@ infinities, NaN, binade boundaries).
 from __future__ import annotations
 
 import math
+import sys
+from fractions import Fraction
 
 import numpy as np
 
@@ -106,7 +108,26 @@ def test_the_lanes_heights_side_by_side_are_allens_point_heights():
     acts = (acting[layout.A_PRESENT] == 1.0) & (h > 0.0) & (h <= 0.9)
     assert np.array_equal(flag != 0.0, acts)
     assert redo == np.sum(flag > 1.0) and np.sum(flag == 3.0) == 1  # the subnormal height
-    assert 0.05 < np.mean(flag[acts] == 2.0) < 0.2  # the undecided squares: _square calls pow there
+    # Flag 2, the undecided squares (_square calls pow there): where r2bar * r2bar is not a normal
+    # double above 2^-970 other than a power of two, or lies more than 0.45 ulp from the exact r2bar^2
+    # (here in exact rational arithmetic). Flag 3: the subnormal height, which the port leaves alone.
+    expected = np.zeros(len(h))
+    for i in np.flatnonzero(acts).tolist():
+        if h[i] < sys.float_info.min:
+            expected[i] = 3.0
+            continue
+        _, r2bar, _ = _point_heights(
+            float(h[i]), float(acting[layout.A_WSTAR, i]), float(acting[layout.A_ZI, i])
+        )
+        square = r2bar * r2bar
+        decided = (
+            2.0**-970 <= square < math.inf
+            and math.frexp(square)[0] != 0.5
+            and abs(Fraction(r2bar) ** 2 - Fraction(square)) <= Fraction(0.45) * Fraction(math.ulp(square))
+        )
+        expected[i] = 1.0 if decided else 2.0
+    assert np.array_equal(flag, expected)
+    assert np.sum(flag == 2.0) > 0  # the pow branch is exercised
     for i in np.flatnonzero(flag == 1.0).tolist():
         w_bar, r2bar, swd = _point_heights(
             float(h[i]), float(acting[layout.A_WSTAR, i]), float(acting[layout.A_ZI, i])
