@@ -114,19 +114,21 @@ def pairs():
 @pytest.mark.parametrize("case", [c for c in TWIN_CASES_DEG if c[1] == 0.0])
 def test_twin_glides_like_the_point_mass(pairs, case):
     """Same forces, same ISA air: the steady glide agrees far inside the 5 % asked for; what is left is
-    JSBSim's gravity (WGS84 at 45 deg, 9.806 vs 9.81 m/s^2) and Earth rotation."""
+    JSBSim's gravity (WGS84 at 45 deg, 9.806 vs 9.81 m/s^2: speeds scale with sqrt(g), -2.0e-4) and
+    Earth rotation. Measured: at most 2.7e-4 (``python -m soarlab.aircraft.twin_check``); 1e-3 leaves
+    the margin of a few times that."""
     point_mass, twin = pairs[case]
-    assert twin.airspeed_mps == pytest.approx(point_mass.airspeed_mps, rel=0.005)
-    assert twin.sink_mps == pytest.approx(point_mass.sink_mps, rel=0.005)
-    assert twin.glide_ratio == pytest.approx(point_mass.glide_ratio, rel=0.005)
+    assert twin.airspeed_mps == pytest.approx(point_mass.airspeed_mps, rel=1e-3)
+    assert twin.sink_mps == pytest.approx(point_mass.sink_mps, rel=1e-3)
+    assert twin.glide_ratio == pytest.approx(point_mass.glide_ratio, rel=1e-3)
     assert twin.radius_m > 1e4  # straight: only Earth rotation curves the track
 
 
 def test_twin_turns_like_the_point_mass(pairs):
     (case,) = [c for c in TWIN_CASES_DEG if c[1] != 0.0]
     point_mass, twin = pairs[case]
-    assert twin.sink_mps == pytest.approx(point_mass.sink_mps, rel=0.01)
-    assert twin.radius_m == pytest.approx(point_mass.radius_m, rel=0.01)
+    assert twin.sink_mps == pytest.approx(point_mass.sink_mps, rel=1e-3)  # measured -2.3e-4, as above
+    assert twin.radius_m == pytest.approx(point_mass.radius_m, rel=1e-3)  # measured -1.2e-4
     # and the point mass's radius is the steady-turn relation R = V^2 cos(gamma) / (g tan mu), g the
     # point mass's own (G_MPS2, MODELS.md §3)
     horizontal = point_mass.glide_ratio * point_mass.sink_mps
