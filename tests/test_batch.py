@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -83,7 +84,10 @@ def test_rollout_seeds_are_distinct_non_negative_int64():
 
 @pytest.mark.parametrize("index", [-1, True, 1.5, "3"])
 def test_rollout_seed_rejects_bad_index(index):
-    with pytest.raises(ParameterError, match="index"):
+    with pytest.raises(
+        ParameterError,
+        match=re.escape(f"index: expected a non-negative integer roll-out index, got {index!r}"),
+    ):
         rollout_seed(1, index)
 
 
@@ -215,11 +219,19 @@ def test_a_foreign_directory_is_refused(tmp_path: Path):
         run_batch(tiny(), tmp_path, 1, workers=1)
 
 
-@pytest.mark.parametrize(("key", "value"), [("n_rollouts", 0), ("workers", 0), ("fmt", "xlsx")])
-def test_bad_arguments_raise(tmp_path: Path, key: str, value):
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        # "rollouts" and "format" are the command's option names (--rollouts, --format), not run_batch's.
+        ("n_rollouts", 0, "rollouts: expected a positive integer, got 0"),
+        ("workers", 0, "workers: expected a positive integer, got 0"),
+        ("fmt", "xlsx", "format: expected one of ('parquet', 'csv'), got 'xlsx'"),
+    ],
+)
+def test_bad_arguments_raise(tmp_path: Path, key: str, value, message: str):
     arguments = {"n_rollouts": 1, "workers": 1, "fmt": "parquet", key: value}
     n = arguments.pop("n_rollouts")
-    with pytest.raises(ParameterError):
+    with pytest.raises(ParameterError, match=re.escape(message)):
         run_batch(tiny(), tmp_path, n, **arguments)
     assert not list(tmp_path.iterdir())
 

@@ -4,6 +4,7 @@ rewards and episode ends, each checked against the equations of MODELS.md §4 re
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import gymnasium
@@ -77,21 +78,31 @@ def test_registration_is_idempotent_and_defaults_to_thermal_birth():
 
 
 def test_bad_arguments_raise_naming_them():
-    with pytest.raises(ParameterError, match="decision_steps"):
+    with pytest.raises(ParameterError, match=re.escape("decision_steps: must be >= 1, got 0")):
         make(decision_steps=0)
-    with pytest.raises(ParameterError, match="render_mode"):
+    with pytest.raises(
+        ParameterError, match=re.escape("render_mode: expected None or one of ['ansi'], got 'human'")
+    ):
         make(render_mode="human")
     env = make()
-    with pytest.raises(EpisodeOverError, match="reset"):
+    with pytest.raises(EpisodeOverError, match=re.escape("SoaringEnv.step: call reset() before step()")):
         env.step(4)
     env.reset(seed=0)
     for bad in (9, -1, 1.5, True, "4"):
-        with pytest.raises(ParameterError, match="action"):
+        with pytest.raises(
+            ParameterError, match=re.escape(f"action: expected an integer in [0, 8], got {bad!r}")
+        ):
             env.step(bad)
-    with pytest.raises(ParameterError, match="options"):
+    with pytest.raises(
+        ParameterError, match=re.escape("options: SoaringEnv.reset takes none, got {'z_m': 10}")
+    ):
         env.reset(options={"z_m": 10})
-    for bad_seed in (-1, 1.5):
-        with pytest.raises(gymnasium.error.Error):
+    # Gymnasium's own seed check (gymnasium.utils.seeding.np_random) words these.
+    for bad_seed, message in (
+        (-1, "Seed must be greater or equal to zero, actual value: -1"),
+        (1.5, "Seed must be a python integer, actual type: <class 'float'>"),
+    ):
+        with pytest.raises(gymnasium.error.Error, match=re.escape(message)):
             env.reset(seed=bad_seed)
 
 

@@ -4,6 +4,7 @@ gain scheduling and the surface signs, against values worked out by hand."""
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -77,10 +78,16 @@ def test_pi_loop_removes_a_constant_disturbance():
 
 
 @pytest.mark.parametrize(
-    "kwargs", [{"kp": -1.0}, {"kp": 1.0, "ki": -0.1}, {"kp": 1.0, "output_limit": 0.0}, {"kp": math.nan}]
+    ("kwargs", "message"),
+    [
+        ({"kp": -1.0}, "gains.kp: must be >= 0, got -1.0"),
+        ({"kp": 1.0, "ki": -0.1}, "gains.ki: must be >= 0, got -0.1"),
+        ({"kp": 1.0, "output_limit": 0.0}, "gains.output_limit: must be > 0, got 0.0"),
+        ({"kp": math.nan}, "gains.kp: expected a finite number, got nan"),
+    ],
 )
-def test_bad_gains_are_rejected(kwargs):
-    with pytest.raises(ParameterError, match="gains"):
+def test_bad_gains_are_rejected(kwargs, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
         LoopGains(**kwargs)
 
 
@@ -152,7 +159,7 @@ def test_airspeed_loop_moves_the_alpha_target():
     assert loops.alpha_target(0.05, 30.0, 0.0, DT) == pytest.approx(0.05 + 0.05)  # output limit
     loops.hold_airspeed(None)
     assert loops.alpha_target(0.05, 30.0, 0.0, DT) == pytest.approx(0.05)
-    with pytest.raises(ParameterError, match="airspeed_target_mps"):
+    with pytest.raises(ParameterError, match=re.escape("airspeed_target_mps: must be > 0, got -3.0")):
         loops.hold_airspeed(-3.0)
 
 

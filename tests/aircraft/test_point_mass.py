@@ -8,6 +8,7 @@ check the module against a second implementation, not against itself.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -266,8 +267,11 @@ def test_uniform_updraft_reduces_sink_by_w_at_the_same_air_relative_alpha():
     glider = PointMassGlider(AIRFRAME, UniformWind(up_mps=w))
     glider.reset(InitialState(z_m=2000.0, V_mps=calm_glide.V_mps, gamma_rad=gamma_i, alpha_rad=alpha_i))
     end = _settled(glider, Command(alpha_i), 500.0)
-    assert -end.zdot_mps == pytest.approx(calm_glide.sink_mps - w, rel=0.01)
-    assert end.airspeed_mps == pytest.approx(calm_glide.V_mps, rel=1e-4)
+    # The start's inertial speed is the calm airspeed, 0.03 % below the equilibrium's: the phugoid it
+    # excites decays about 100-fold per 100 s (relative sink error 1.5e-6 at 200 s, 5e-12 at 500 s)
+    # onto RK4's fixed point, which is the exact equilibrium. 1e-9 leaves a 200-fold margin.
+    assert -end.zdot_mps == pytest.approx(calm_glide.sink_mps - w, rel=1e-9)
+    assert end.airspeed_mps == pytest.approx(calm_glide.V_mps, rel=1e-9)
 
 
 def test_updraft_at_held_inertial_alpha_raises_the_air_relative_alpha():
@@ -442,34 +446,63 @@ def test_vertical_flight_is_loss_of_control():
 # --- bad input -----------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("dt", [0.0, -0.01, math.nan, math.inf])
-def test_bad_time_step_is_rejected(dt):
+@pytest.mark.parametrize(
+    ("dt", "message"),
+    [
+        (0.0, "dt_s: must be > 0, got 0.0"),
+        (-0.01, "dt_s: must be > 0, got -0.01"),
+        (math.nan, "dt_s: expected a finite number, got nan"),
+        (math.inf, "dt_s: expected a finite number, got inf"),
+    ],
+)
+def test_bad_time_step_is_rejected(dt, message):
     glider = PointMassGlider(AIRFRAME, CalmAir())
     glider.reset(InitialState())
-    with pytest.raises(ParameterError, match="dt_s"):
+    with pytest.raises(ParameterError, match=re.escape(message)):
         glider.step(Command(ALPHA_BEST), dt)
 
 
 def test_bad_command_and_order_are_rejected():
     glider = PointMassGlider(AIRFRAME, CalmAir())
-    with pytest.raises(BackendError, match="before reset"):
+    with pytest.raises(BackendError, match=re.escape("pointmass: step() called before reset()")):
         glider.step(Command(ALPHA_BEST), 0.01)
     glider.reset(InitialState())
-    with pytest.raises(ParameterError, match="command"):
-        glider.step(Command(math.nan), 0.01)
+    bad = Command(math.nan)
+    with pytest.raises(
+        ParameterError, match=re.escape(f"command: expected finite alpha_rad, beta_rad, mu_rad, got {bad}")
+    ):
+        glider.step(bad, 0.01)
 
 
-def test_bad_construction_is_rejected():
-    with pytest.raises(ParameterError, match=r"integrator.*'rk5'"):
-        PointMassGlider(AIRFRAME, CalmAir(), integrator="rk5")
-    with pytest.raises(ParameterError, match="rho_kgpm3"):
-        PointMassGlider(AIRFRAME, CalmAir(), rho_kgpm3=-1.0)
-    with pytest.raises(ParameterError, match="rho_kgpm3"):
-        PointMassGlider(AIRFRAME, CalmAir(), rho_kgpm3=1.0, isa=True)
-    with pytest.raises(ParameterError, match="wind"):
-        PointMassGlider(AIRFRAME, object())
-    with pytest.raises(ParameterError, match="airframe"):
-        PointMassGlider("beeler_glider", CalmAir())
+@pytest.mark.parametrize(
+    ("airframe", "wind", "options", "message"),
+    [
+        (
+            AIRFRAME,
+            CalmAir(),
+            {"integrator": "rk5"},
+            "integrator: unknown integrator 'rk5'; expected one of ['euler', 'rk4']",
+        ),
+        (AIRFRAME, CalmAir(), {"rho_kgpm3": -1.0}, "rho_kgpm3: must be > 0, got -1.0"),
+        (
+            AIRFRAME,
+            CalmAir(),
+            {"rho_kgpm3": 1.0, "isa": True},
+            "rho_kgpm3: a fixed density (1.0) cannot be combined with isa=True",
+        ),
+        (
+            AIRFRAME,
+            object(),
+            {},
+            "wind: expected a WindField with wind_at(position_m, t_s), got <object object at 0x",
+        ),
+        ("beeler_glider", CalmAir(), {}, "airframe: expected a BeelerAirframe, got str"),
+    ],
+    ids=["integrator", "rho", "rho_with_isa", "wind", "airframe"],
+)
+def test_bad_construction_is_rejected(airframe, wind, options, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        PointMassGlider(airframe, wind, **options)
 
 
 def test_build_for_the_registry():
@@ -477,7 +510,14 @@ def test_build_for_the_registry():
     assert isinstance(glider, PointMassGlider)
     assert (glider.integrator, glider.rho_kgpm3, glider.airframe) == ("euler", 1.0, AIRFRAME)
     assert build("beeler_3m", CalmAir(), {}).airframe.span_m == 3.0
-    with pytest.raises(ParameterError, match="'dt'"):
+    with pytest.raises(
+        ParameterError,
+        match=re.escape(
+            "pointmass options: unknown key 'dt'; expected some of ['rho_kgpm3', 'isa', 'integrator']"
+        ),
+    ):
         build("beeler_glider", CalmAir(), {"dt": 0.01})
-    with pytest.raises(ParameterError, match="airframe"):
+    unknown = "airframe: unknown point-mass airframe 'no_such_glider'; expected one of "
+    unknown += "['beeler_3m', 'beeler_glider']"
+    with pytest.raises(ParameterError, match=re.escape(unknown)):
         build("no_such_glider", CalmAir(), {})

@@ -4,6 +4,7 @@ time bound, pauses the inner controller and hands back inside the hysteresis mar
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -191,10 +192,17 @@ def test_disabled_guard_passes_through(state_factory):
     assert not guard.active and [name for name, _ in inner.calls] == ["reset", "act"]
 
 
-def test_guard_parameters_are_checked():
-    with pytest.raises(ParameterError, match="hysteresis_m"):
-        ArenaGuard(RecordingInner(), control_dt_s=DT, arena_radius_m=100.0, hysteresis_m=100.0)
-    with pytest.raises(ParameterError, match="bank_rad"):
-        ArenaGuard(RecordingInner(), control_dt_s=DT, bank_rad=0.0)
-    with pytest.raises(ParameterError, match="control_dt_s"):
-        ArenaGuard(RecordingInner(), control_dt_s=0.0)
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (
+            {"control_dt_s": DT, "arena_radius_m": 100.0, "hysteresis_m": 100.0},
+            "hysteresis_m: must be < arena_radius_m (100.0), got 100.0",
+        ),
+        ({"control_dt_s": DT, "bank_rad": 0.0}, "bank_rad: must be in (0, pi/2), got 0.0"),
+        ({"control_dt_s": 0.0}, "control_dt_s: must be > 0, got 0.0"),
+    ],
+)
+def test_guard_parameters_are_checked(kwargs, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        ArenaGuard(RecordingInner(), **kwargs)

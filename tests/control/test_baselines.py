@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -32,7 +33,7 @@ def test_fixed_bank_commands_its_angle(state_factory):
     for cmd in (c.reset(state_factory(0.0)), c.act(state_factory(0.01, mu_rad=D(40.0)))):
         assert cmd.mu_rad == D(-17.5) and cmd.beta_rad == 0.0 and cmd.alpha_rad == ALPHA0
     assert c.log_fields()["mu_cmd_rad"] == D(-17.5)
-    with pytest.raises(ParameterError, match="bank_deg"):
+    with pytest.raises(ParameterError, match=re.escape("bank_deg: must be in (-90, 90) deg, got 90.0")):
         FixedBankConfig(bank_deg=90.0)
 
 
@@ -83,10 +84,17 @@ def test_climb_rule_smooths_with_its_time_constant_and_rolls_at_its_rate(state_f
     assert np.all(np.abs(np.diff(mu)) <= step + 1e-9)
 
 
-def test_climb_rule_rejects_bad_parameters():
-    for field, value in [("smoothing_tau_s", 0.0), ("bank_rate_dps", -1.0), ("bank_deg", 120.0)]:
-        with pytest.raises(ParameterError, match=field):
-            ClimbRuleConfig(**{field: value})
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("smoothing_tau_s", 0.0, "smoothing_tau_s: must be > 0, got 0.0"),
+        ("bank_rate_dps", -1.0, "bank_rate_dps: must be > 0, got -1.0"),
+        ("bank_deg", 120.0, "bank_deg: must be in (-90, 90) deg, got 120.0"),
+    ],
+)
+def test_climb_rule_rejects_bad_parameters(field, value, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        ClimbRuleConfig(**{field: value})
 
 
 def test_gammadot_damping_formula_and_clip(state_factory):
@@ -97,7 +105,7 @@ def test_gammadot_damping_formula_and_clip(state_factory):
     assert policy.alpha_rad(state_factory(gammadot_radps=1.0)) == pytest.approx(ALPHA0 - D(3.0), rel=1e-14)
     assert policy.alpha_rad(state_factory(gammadot_radps=-1.0)) == pytest.approx(ALPHA0 + D(3.0), rel=1e-14)
     assert ConstantAlpha(ALPHA0).alpha_rad(state_factory(gammadot_radps=0.3)) == ALPHA0
-    with pytest.raises(ParameterError, match="alpha_k_q_s"):
+    with pytest.raises(ParameterError, match=re.escape("alpha_k_q_s: must be >= 0, got -0.1")):
         GammadotDamping(ALPHA0, k_q_s=-0.1)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -279,7 +280,9 @@ def test_after_pause_the_commanded_pair_restarts_from_the_state(state_factory):
 def test_time_must_advance(state_factory):
     c = make(QLearningConfig())
     c.reset(state_factory(1.0))
-    with pytest.raises(ParameterError, match="t_s"):
+    with pytest.raises(
+        ParameterError, match=re.escape("state.t_s: must increase between act() calls, got 1.0 after 1.0")
+    ):
         c.act(state_factory(1.0))
 
 
@@ -308,20 +311,32 @@ def test_theta_round_trip(tmp_path, state_factory, reading):
 def test_theta_file_mismatches_are_named(tmp_path, state_factory):
     path = tmp_path / "theta.json"
     learned("per_action", state_factory).save_theta(path)
-    with pytest.raises(ParameterError, match="reading 'per_action', expected 'post_action'"):
+    with pytest.raises(
+        ParameterError, match=re.escape(f"warm start '{path}': reading 'per_action', expected 'post_action'")
+    ):
         make(QLearningConfig(reading="post_action")).load_theta(path)
-    with pytest.raises(ParameterError, match="scales"):
+    stored, wanted = "observation scales {'zdot_mps': 5.0,", "expected {'zdot_mps': 3.0,"
+    with pytest.raises(
+        ParameterError, match=re.escape(f"warm start '{path}': {stored}") + ".*" + re.escape(wanted)
+    ):
         make(QLearningConfig(reading="per_action", scale_zdot_mps=3.0)).load_theta(path)
     document = json.loads(path.read_text())
     document["shape"] = [15]
     document["theta"] = document["theta"][0]
     path.write_text(json.dumps(document))
-    with pytest.raises(ParameterError, match="shape"):
+    shape_message = (
+        f"warm start '{path}': shape (15,) (data (15,)), expected (9, 15) for reading 'per_action'"
+    )
+    with pytest.raises(ParameterError, match=re.escape(shape_message)):
         make(QLearningConfig(reading="per_action")).load_theta(path)
-    with pytest.raises(ParameterError, match="shape"):
+    with pytest.raises(
+        ParameterError, match=re.escape("theta: reading 'per_action' needs shape (9, 15), got (15,)")
+    ):
         make(QLearningConfig(reading="per_action"), theta=np.zeros(15))
     path.write_text("not json")
-    with pytest.raises(ParameterError, match="cannot read"):
+    with pytest.raises(
+        ParameterError, match=re.escape(f"warm start '{path}': cannot read a theta file (Expecting value")
+    ):
         make(QLearningConfig(reading="per_action")).load_theta(path)
 
 
@@ -329,33 +344,38 @@ def test_theta_file_mismatches_are_named(tmp_path, state_factory):
 
 
 @pytest.mark.parametrize(
-    ("field", "value"),
+    ("field", "value", "message"),
     [
-        ("epsilon", 1.5),
-        ("epsilon", -0.01),
-        ("learning_rate", 0.0),
-        ("learning_rate", -0.001),
-        ("discount", 1.0),
-        ("discount", -0.1),
-        ("scale_zdot_mps", -5.0),
-        ("scale_mu_deg", 0.0),
-        ("dmu_deg", 0.0),
-        ("mu_max_deg", 95.0),
-        ("reward_scale", 0.0),
-        ("epsilon", float("nan")),
-        ("learning_rate", "fast"),
+        ("epsilon", 1.5, "epsilon: must be in [0.0, 1.0], got 1.5"),
+        ("epsilon", -0.01, "epsilon: must be in [0.0, 1.0], got -0.01"),
+        ("learning_rate", 0.0, "learning_rate: must be > 0, got 0.0"),
+        ("learning_rate", -0.001, "learning_rate: must be > 0, got -0.001"),
+        ("discount", 1.0, "discount: must be in [0, 1), got 1.0"),
+        ("discount", -0.1, "discount: must be in [0, 1), got -0.1"),
+        ("scale_zdot_mps", -5.0, "scale_zdot_mps: must be > 0, got -5.0"),
+        ("scale_mu_deg", 0.0, "scale_mu_deg: must be > 0, got 0.0"),
+        ("dmu_deg", 0.0, "dmu_deg: must be > 0, got 0.0"),
+        ("mu_max_deg", 95.0, "mu_max_deg: must be in (0.0, 90.0], got 95.0"),
+        ("reward_scale", 0.0, "reward_scale: must be > 0, got 0.0"),
+        ("epsilon", float("nan"), "epsilon: expected a finite number, got nan"),
+        ("learning_rate", "fast", "learning_rate: expected a finite number, got 'fast'"),
     ],
 )
-def test_bad_parameters_are_named(field, value):
-    with pytest.raises(ParameterError, match=field):
+def test_bad_parameters_are_named(field, value, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
         QLearningConfig(**{field: value})
 
 
 def test_unknown_reading_is_named():
-    with pytest.raises(ParameterError, match=r"reading.*'pre_action'"):
+    with pytest.raises(
+        ParameterError,
+        match=re.escape(
+            "reading: expected one of ['increment', 'per_action', 'post_action'], got 'pre_action'"
+        ),
+    ):
         QLearningConfig(reading="pre_action")
 
 
 def test_rng_must_be_a_generator():
-    with pytest.raises(ParameterError, match="rng"):
+    with pytest.raises(ParameterError, match=re.escape("rng: expected a numpy Generator, got RandomState")):
         QLearningController(QLearningConfig(), alpha_policy=ConstantAlpha(0.07), rng=np.random.RandomState(0))

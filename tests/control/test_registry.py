@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -18,7 +19,9 @@ from soarlab.control.q_lambda import QLambdaController
 from soarlab.control.q_learning import QLearningController
 from soarlab.control.registry import build_controller, controller_names
 from soarlab.errors import ParameterError
+from soarlab.polar import steady_glide
 from soarlab.seeding import generator
+from soarlab.units import G_MPS2
 
 AIRFRAME = BeelerAirframe()
 
@@ -67,28 +70,104 @@ def test_alpha_policy_choices(state_factory):
     )
 
 
+QL_PARAMETERS = (
+    "['beta_max_deg', 'dbeta_deg', 'discount', 'dmu_deg', 'epsilon', 'learning_rate', 'mu_max_deg', "
+    "'reading', 'reward_baseline_mps', 'reward_scale', 'scale_beta_deg', 'scale_gammadot_radps', "
+    "'scale_mu_deg', 'scale_zdot_mps']"
+)
+ALPHA_MODES = "['constant', 'damped', 'air_relative', 'air_relative_damped']"
+
+
 @pytest.mark.parametrize(
-    ("name", "params", "kwargs", "match"),
+    ("name", "params", "kwargs", "message"),
     [
-        ("glider_pilot", {}, {}, "glider_pilot"),
-        ("qlearning", {"epsilonn": 0.1}, {}, "epsilonn"),
-        ("qlearning", {"epsilon": 1.5}, {}, "epsilon"),
-        ("qlearning", {"learning_rate": -1.0}, {}, "learning_rate"),
-        ("qlearning", {"discount": 1.0}, {}, "discount"),
-        ("qlearning", {"reading": "sideways"}, {}, "sideways"),
-        ("qlearning", {}, {"rng": None}, "rng"),
-        ("straight", {"bank_deg": 10.0}, {}, "bank_deg"),
-        ("fixed_bank", {"bank_deg": -95.0}, {}, "bank_deg"),
-        ("climb_rule", {"smoothing_tau_s": -1.0}, {}, "smoothing_tau_s"),
-        ("straight", {}, {"airframe": None}, "alpha_rad"),
-        ("straight", {}, {"alpha_mode": "pid"}, "alpha_mode"),
-        ("straight", {}, {"alpha_damping_gain_s": 0.2}, "alpha_damping_gain_s"),
-        ("straight", {}, {"alpha_mode": "air_relative", "alpha_damping_gain_s": 0.2}, "alpha_damping_gain_s"),
-        ("straight", {}, {"control_dt_s": 0.0}, "control_dt_s"),
+        (
+            "glider_pilot",
+            {},
+            {},
+            "controller: unknown controller 'glider_pilot'; expected one of "
+            "['climb_rule', 'fixed_bank', 'qlambda', 'qlearning', 'straight']",
+        ),
+        (
+            "qlearning",
+            {"epsilonn": 0.1},
+            {},
+            f"controller 'qlearning': unknown parameter 'epsilonn'; expected one of {QL_PARAMETERS}",
+        ),
+        (
+            "qlearning",
+            {"epsilon": 1.5},
+            {},
+            "controller 'qlearning': epsilon: must be in [0.0, 1.0], got 1.5",
+        ),
+        (
+            "qlearning",
+            {"learning_rate": -1.0},
+            {},
+            "controller 'qlearning': learning_rate: must be > 0, got -1.0",
+        ),
+        ("qlearning", {"discount": 1.0}, {}, "controller 'qlearning': discount: must be in [0, 1), got 1.0"),
+        (
+            "qlearning",
+            {"reading": "sideways"},
+            {},
+            "controller 'qlearning': reading: expected one of ['increment', 'per_action', 'post_action'], "
+            "got 'sideways'",
+        ),
+        (
+            "qlearning",
+            {},
+            {"rng": None},
+            "controller 'qlearning': rng: qlearning needs a numpy Generator "
+            "(seeding.generator(seed, 'exploration')), got None",
+        ),
+        (
+            "straight",
+            {"bank_deg": 10.0},
+            {},
+            "controller 'straight': unknown parameter 'bank_deg'; this controller takes none",
+        ),
+        (
+            "fixed_bank",
+            {"bank_deg": -95.0},
+            {},
+            "controller 'fixed_bank': bank_deg: must be in (-90, 90) deg, got -95.0",
+        ),
+        (
+            "climb_rule",
+            {"smoothing_tau_s": -1.0},
+            {},
+            "controller 'climb_rule': smoothing_tau_s: must be > 0, got -1.0",
+        ),
+        (
+            "straight",
+            {},
+            {"airframe": None},
+            "controller 'straight': alpha_rad: required when no airframe is given (airframe is None)",
+        ),
+        (
+            "straight",
+            {},
+            {"alpha_mode": "pid"},
+            f"controller 'straight': alpha_mode: expected one of {ALPHA_MODES}, got 'pid'",
+        ),
+        (
+            "straight",
+            {},
+            {"alpha_damping_gain_s": 0.2},
+            "controller 'straight': alpha_damping_gain_s: only for the damped alpha modes, got 0.2",
+        ),
+        (
+            "straight",
+            {},
+            {"alpha_mode": "air_relative", "alpha_damping_gain_s": 0.2},
+            "controller 'straight': alpha_damping_gain_s: only for the damped alpha modes, got 0.2",
+        ),
+        ("straight", {}, {"control_dt_s": 0.0}, "controller 'straight': control_dt_s: must be > 0, got 0.0"),
     ],
 )
-def test_bad_input_is_named(name, params, kwargs, match):
-    with pytest.raises(ParameterError, match=match):
+def test_bad_input_is_named(name, params, kwargs, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
         build(name, params, **kwargs)
 
 
@@ -108,18 +187,59 @@ def fly_closed_loop(seed: int, steps: int = 3000) -> tuple[np.ndarray, np.ndarra
 
 
 def test_closed_loop_is_deterministic():
-    """Same seed, same flight, bit for bit; another seed, another flight. The rewards lie in a band
-    around 1 m/s of updraft minus the best-glide sink V CD / CL (about 0.7 m/s, from the airframe),
-    +-50 % for the phugoid excited by the 15 m/s start."""
+    """Same seed, same flight, bit for bit; another seed, another flight."""
     r1, theta1 = fly_closed_loop(7)
     r2, theta2 = fly_closed_loop(7)
     np.testing.assert_array_equal(r1, r2)
     np.testing.assert_array_equal(theta1, theta2)
     r3, _ = fly_closed_loop(8)
     assert not np.array_equal(r1, r3)
-    CL = AIRFRAME.best_glide_CL()
-    sink = AIRFRAME.steady_airspeed_mps(CL) * AIRFRAME.drag_coefficient(CL, 0.0) / CL
-    assert np.all((r1 > 1.0 - 1.5 * sink) & (r1 < 1.0 - 0.5 * sink))
+    assert np.isfinite(r1).all()
+
+
+def test_closed_loop_reward_settles_to_the_steady_glide_energy_rate():
+    """The learner (exploring, learning) at 100 Hz with bank and sideslip steps of 1e-6 deg, so that
+    |mu|, |beta| stay below 0.006 deg over the flight: a wings-level glide (their O(mu^2) sink change
+    is ~1e-8). Its reward is the energy rate dE/dt (QLearningConfig defaults: scale 1, no baseline);
+    once V is steady, dE/dt = zdot = w - sink_air(alpha_w) in a uniform updraft w, with alpha_w the
+    air-relative alpha of the held inertial best-glide alpha (fixed point of alpha_w = alpha + gamma -
+    gamma_air on the calm polar, as in tests/aircraft/test_point_mass.py).
+
+    The 15 m/s level start excites the phugoid. Lanchester's phugoid decays as exp(-g t / (E V))
+    (E the glide ratio, V the speed: damping ratio 1 / (sqrt(2) E) at frequency sqrt(2) g / V); the
+    flown one decays faster, so the reward's largest deviation in the first period, shrunk by that
+    factor over 40 s, bounds its deviation from 40 s on: 1.7 % here, the "about 2 %" band."""
+    w, dt, duration_s, settled_s = 1.0, 0.01, 60.0, 40.0
+    alpha_0 = AIRFRAME.best_glide_alpha_rad()
+    alpha_w = alpha_0
+    for _ in range(200):
+        air = steady_glide(AIRFRAME, alpha_w)
+        gamma = math.atan2(air.V_mps * math.sin(air.gamma_rad) + w, air.V_mps * math.cos(air.gamma_rad))
+        alpha_w = alpha_0 + gamma - air.gamma_rad
+    air = steady_glide(AIRFRAME, alpha_w)
+    steady_reward = w - air.sink_mps
+
+    glider = PointMassGlider(AIRFRAME, UniformWind(up_mps=w))
+    params = {"epsilon": 0.1, "dmu_deg": 1e-6, "dbeta_deg": 1e-6}
+    learner = build("qlearning", params, rng=generator(7, "exploration"), control_dt_s=dt)
+    command = learner.reset(glider.reset(InitialState(z_m=300.0, V_mps=15.0)))
+    n = round(duration_s / dt)
+    rewards, banks = np.empty(n), np.empty(n)
+    for k in range(n):
+        state = glider.step(command, dt)
+        command = learner.act(state)
+        rewards[k] = learner.log_fields()["reward_mps"]
+        banks[k] = max(abs(state.mu_rad), abs(state.beta_rad))
+    assert banks.max() <= n * math.radians(1e-6) + 1e-15
+
+    t = dt * np.arange(1, n + 1)
+    period_s = 2.0 * math.pi * air.V_mps / (math.sqrt(2.0) * G_MPS2)
+    first_swing = np.abs(rewards[t <= period_s] - steady_reward).max()
+    bound = first_swing * math.exp(-G_MPS2 * settled_s / (air.glide_ratio * air.V_mps))
+    assert bound < 0.02 * steady_reward
+    late = rewards[t >= settled_s]
+    assert np.abs(late - steady_reward).max() <= bound
+    assert late.mean() == pytest.approx(steady_reward, abs=bound)
 
 
 def test_finite_difference_reward_matches_the_model_energy_rate():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -78,15 +79,19 @@ def test_scenarios_it_does_not_cover_are_refused_by_name(lab):
     assert fast.unsupported_reason(lab.scenario("thermal_birth", backend="jsbsim")) is None
     assert "climb_rule" in fast.unsupported_reason(baseline)
     assert fast.unsupported_reason(lab.scenario("still_air")) is None
-    with pytest.raises(ParameterError, match=r"baseline_climb_rule.*climb_rule"):
+    refusal = "fast engine: cannot fly scenario 'baseline_climb_rule': controller 'climb_rule' "
+    refusal += "(the fast engine flies the Q-learner only)"
+    with pytest.raises(ParameterError, match=re.escape(refusal)):
         fast.fly([baseline])
 
 
 def test_bad_arguments_are_refused(lab):
     flown = lab.scenario("still_air", "duration_s=0.1")
-    with pytest.raises(ParameterError, match="chunk_steps"):
+    with pytest.raises(ParameterError, match=re.escape("chunk_steps: expected an integer >= 1, got 0")):
         fast.fly([flown], chunk_steps=0)
-    with pytest.raises(ParameterError, match="out_dirs"):
+    with pytest.raises(
+        ParameterError, match=re.escape("out_dirs: expected one directory per scenario (2), got 1")
+    ):
         fast.fly([flown, flown], out_dirs=["a"])
     assert fast.fly([]) == []
 

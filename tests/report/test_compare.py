@@ -25,7 +25,10 @@ from soarlab.scenario import load_scenario
 
 SCENARIOS = Path(__file__).parents[2] / "scenarios"
 SCENARIO = SCENARIOS / "thermal_birth.yaml"
-TINY = ("timing.control_dt_s=0.01", "duration_s=2")
+# Started in a 20 deg bank so that every flight has circling rows (|mu| >= metrics.CIRCLING_BANK_DEG) and
+# a circling climb rate to normalise: the learner moves its bank by 0.003 deg per step, the climb rule
+# by 3 deg/s (to 14 deg in 2 s if it rolls out), so neither gets below 10 deg in 2 s.
+TINY = ("timing.control_dt_s=0.01", "duration_s=2", "initial.mu_deg=20")
 N = 2
 BACKENDS = ("pointmass", "jsbsim")
 CONTROLLERS = ("qlearning", "climb_rule")
@@ -92,8 +95,8 @@ class ReportParser(HTMLParser):
 
 @pytest.fixture(scope="module")
 def compared(tmp_path_factory) -> Path:
-    """`soarlab compare` on a tiny thermal_birth (2 s at 100 Hz), 2 roll-outs, both backends, two
-    controllers; the polars flown with QUICK_POLARS."""
+    """`soarlab compare` on a tiny thermal_birth (2 s at 100 Hz, banked start), 2 roll-outs, both
+    backends, two controllers; the polars flown with QUICK_POLARS."""
     out = tmp_path_factory.mktemp("compare")
     argv = [
         "compare",
@@ -193,6 +196,8 @@ def test_league_is_ranked_by_median_energy_gain(data, parsed):
 
 def test_normalised_numbers_are_the_formula_on_the_stated_polar(compared, data, parsed):
     specs = {key: spec for key, _, spec in compare.NORMALISED_METRICS}
+    assert len(data["normalised"]) == len(BACKENDS) * len(CONTROLLERS)
+    checked = {key: 0 for key in specs}
     for entry in data["normalised"]:
         polar = data["polars"][entry["backend"]]
         s_min = polar["min_sink_mps"]
@@ -212,19 +217,18 @@ def test_normalised_numbers_are_the_formula_on_the_stated_polar(compared, data, 
         }
         row = parsed.tables["normalised"][f"{entry['controller']}@{entry['backend']}"]
         assert row["source"] == f"[{entry['batch']}] [{polar['id']}]"
+        assert set(expected) == set(specs)
         for key, values in expected.items():
             stated = entry["metrics"][key]
-            cell = row[key]
-            if not np.isfinite(values).all():  # no circling in 2 s: NaN climb rates
-                assert not np.isfinite(values).any()
-                assert stated["n"] == 0 and cell == "n/a"
-                continue
+            assert np.isfinite(values).all() and stated["n"] == N, (entry["batch"], key)
             q25, q50, q75 = linear_quartiles(values)
             assert (stated["median"], stated["q25"], stated["q75"]) == pytest.approx(
                 (q50, q25, q75), rel=1e-12, abs=1e-12
             )
             spec = specs[key]
-            assert cell == f"{spec.format(q50)} ({spec.format(q25)} .. {spec.format(q75)})"
+            assert row[key] == f"{spec.format(q50)} ({spec.format(q25)} .. {spec.format(q75)})"
+            checked[key] += 1
+    assert checked == {key: len(BACKENDS) * len(CONTROLLERS) for key in specs}
 
 
 def test_normalised_altitude_gain_of_a_glide_at_min_sink_is_minus_one():
@@ -241,6 +245,22 @@ def test_normalised_altitude_gain_of_a_glide_at_min_sink_is_minus_one():
     assert values["altitude_norm"] == pytest.approx([-1.0, -1.0])
     assert values["energy_norm"] == pytest.approx([-1.0, 0.0])
     assert values["climb_norm"] == pytest.approx([1.0, -2.0])
+
+
+def test_a_batch_that_never_circled_has_no_climb_spread_and_prints_n_a():
+    """No circling rows give a NaN climb rate per roll-out (metrics.summarise): n = 0 finite values."""
+    import pandas as pd
+
+    table = {
+        "duration_s": [2.0, 2.0],
+        "altitude_change_m": [-1.0, -1.2],
+        "energy_change_m": [-0.8, -1.0],
+        "climb_rate_circling_mps": [np.nan, np.nan],
+        "fraction_in_lift": [0.0, 0.0],
+    }
+    spread = compare.Spread.of(compare.normalised_values(pd.DataFrame(table), 0.65)["climb_norm"])
+    assert spread.n == 0
+    assert compare._with_iqr("{:+.2f}", spread) == "n/a"
 
 
 # -- figures ------------------------------------------------------------------------------------------
@@ -369,7 +389,9 @@ def test_derive_scenario_switches_controller_with_its_own_defaults():
     sim.build(rule)
     same = compare.derive_scenario(base, backend="jsbsim", controller="qlearning")
     assert same.backend == "jsbsim" and same.controller.params == base.controller.params
-    with pytest.raises(ParameterError, match="'warp'"):
+    unknown = "controller: unknown controller 'warp'; expected one of "
+    unknown += "['climb_rule', 'fixed_bank', 'qlambda', 'qlearning', 'straight']"
+    with pytest.raises(ParameterError, match=re.escape(unknown)):
         compare.derive_scenario(base, controller="warp")
 
 
@@ -378,15 +400,21 @@ def test_parse_backends_and_controllers():
     assert specs == (compare.BackendSpec("pointmass"), compare.BackendSpec("jsbsim", "sgs126"))
     assert [s.label for s in specs] == ["pointmass", "jsbsim_sgs126"]
     assert compare.batch_name(specs[1], "straight") == "jsbsim_sgs126-straight"
-    for bad, match in (
-        ("pointmass,warp", "'warp'"),
-        ("", "at least one"),
-        ("jsbsim,jsbsim", "more than once"),
+    for bad, message in (
+        (
+            "pointmass,warp",
+            "--backends: unknown backend 'warp' in 'pointmass,warp'; expected NAME or NAME:AIRFRAME "
+            "with NAME one of ['jsbsim', 'pointmass']",
+        ),
+        ("", "--backends: expected a comma-separated list of at least one name, got ''"),
+        ("jsbsim,jsbsim", "--backends: 'jsbsim' appears more than once in 'jsbsim,jsbsim'"),
     ):
-        with pytest.raises(ParameterError, match=match):
+        with pytest.raises(ParameterError, match=re.escape(message)):
             compare.parse_backends(bad)
     assert compare.parse_controllers("straight,fixed_bank") == ("straight", "fixed_bank")
-    with pytest.raises(ParameterError, match="'glide'"):
+    unknown = "--controllers: unknown controller 'glide' in 'straight,glide'; expected some of "
+    unknown += "['climb_rule', 'fixed_bank', 'qlambda', 'qlearning', 'straight']"
+    with pytest.raises(ParameterError, match=re.escape(unknown)):
         compare.parse_controllers("straight,glide")
 
 
