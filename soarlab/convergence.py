@@ -310,6 +310,29 @@ def resolve_scenario_path(name: str) -> Path:
     )
 
 
+def _check_chain(
+    scenarios: Sequence[str],
+    overrides: Sequence[str],
+    seed: int | None,
+    backend: str | None,
+    tail_s: float,
+    fraction: float,
+) -> None:
+    """What ``run_chain``'s analysis would refuse after a batch, refused before any is flown: every
+    scenario loads, the settling fraction is in (0, 1] and the tail window fits in every flight."""
+    from soarlab.scenario import load_scenario
+
+    check_positive("tail_s", tail_s)
+    check_range("fraction", fraction, 0.0, 1.0, low_open=True)
+    for name in scenarios:
+        scenario = load_scenario(resolve_scenario_path(name), list(overrides), seed=seed, backend=backend)
+        if tail_s > scenario.duration_s:
+            raise ParameterError(
+                f"tail_s: the tail window must fit in the flights ({scenario.id}: duration_s "
+                f"{scenario.duration_s:g} s), got {tail_s!r}; pass a shorter --tail-s or a longer duration_s"
+            )
+
+
 def run_chain(
     scenarios: Sequence[str],
     out_dir: str | Path,
@@ -337,6 +360,7 @@ def run_chain(
 
     if not scenarios:
         raise ParameterError("scenarios: expected at least one scenario, got none")
+    _check_chain(scenarios, overrides, seed, backend, tail_s, fraction)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     steps: list[ChainStep] = []

@@ -214,3 +214,30 @@ def test_chain_scenario_must_exist(tmp_path: Path):
 
     with pytest.raises(SoarlabError, match="no scenario file 'no_such_scenario'"):
         run_chain(["no_such_scenario"], tmp_path, 1)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (
+            {"tail_s": 20.0},
+            "tail_s: the tail window must fit in the flights (short_birth: duration_s 10 s), got 20.0; "
+            "pass a shorter --tail-s or a longer duration_s",
+        ),
+        ({"fraction": 2.0}, "fraction: must be in (0.0, 1.0], got 2.0"),
+        ({"tail_s": -1.0}, "tail_s: must be > 0, got -1.0"),
+    ],
+)
+def test_the_analysis_settings_are_refused_before_any_batch_flies(tmp_path: Path, options, message):
+    """The chain's second scenario is the one too short for the window: the first must not fly."""
+    import re
+
+    scenarios = Path(__file__).parents[1] / "scenarios"
+    text = (scenarios / "thermal_birth.yaml").read_text()
+    short = tmp_path / "short_birth.yaml"
+    short.write_text(
+        text.replace("id: thermal_birth", "id: short_birth").replace("duration_s: 100", "duration_s: 10")
+    )
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        run_chain(["still_air", str(short)], tmp_path / "chain", 1, **options)
+    assert not (tmp_path / "chain").exists()

@@ -33,7 +33,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--rollouts", type=int, default=50, metavar="N", help="roll-outs per scenario (50)")
     parser.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes (CPU count)")
-    parser.add_argument("--out", default="runs/convergence", metavar="DIR", help="output directory")
+    parser.add_argument(
+        "--out", default="runs/convergence", metavar="DIR", help="output directory (runs/convergence)"
+    )
     parser.add_argument(
         "--tail-s",
         type=float,
