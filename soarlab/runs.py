@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from soarlab import __version__
-from soarlab.errors import SoarlabError
+from soarlab.errors import ParameterError, SoarlabError
 
 TABLE_SUFFIX = {"parquet": ".parquet", "csv": ".csv"}
 MANIFEST = "manifest.json"
@@ -191,17 +191,49 @@ def manifest(scenario: dict[str, Any], *, status: str, reason: str = "", **extra
     }
 
 
+def check_out_dir(out: str | Path, option: str = "--out", *, shown: str | Path | None = None) -> Path:
+    """``out`` as a Path, if it is a directory or can be made one; else ParameterError naming ``option``,
+    the path (``shown``, when the directory is that of a file) and what stands in the way: a file at or
+    above it, or a directory that is not writable."""
+    path = Path(out)
+    prefix = f"{option} {path if shown is None else shown}: "
+    existing = path
+    while not existing.exists():
+        existing = existing.parent
+    where = "" if shown is None and existing == path else f"{existing} "
+    if not existing.is_dir():
+        raise ParameterError(f"{prefix}{where}is a file, expected a directory")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ParameterError(f"{prefix}{where}is not writable, expected a writable directory")
+    return path
+
+
+def make_out_dir(out: str | Path, option: str = "--out") -> Path:
+    """Create the directory ``out`` (and its parents) after ``check_out_dir``; an OS refusal becomes a
+    ParameterError naming ``option`` and the path."""
+    path = check_out_dir(out, option)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ParameterError(f"{option} {path}: cannot create the directory ({error.strerror})") from None
+    return path
+
+
 def prepare_run_dir(out: str | Path | None, default_name: str, *, root: str | Path = "runs") -> Path:
     """Create the run directory. A default name never overwrites: a numeric suffix is added. An explicit
-    directory that already holds a run is refused, so nothing already written is lost."""
+    directory must be new or empty, so nothing already written is lost."""
     if out is not None:
-        path = Path(out)
+        path = check_out_dir(out)
         if (path / MANIFEST).exists():
             raise SoarlabError(f"--out {path}: already holds a run (manifest.json); choose another directory")
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-    root = Path(root)
-    root.mkdir(parents=True, exist_ok=True)
+        held = sorted(p.name for p in path.iterdir()) if path.is_dir() else []
+        if held:
+            raise SoarlabError(
+                f"--out {path}: not empty ({', '.join(held[:5])}{', ...' if len(held) > 5 else ''}) and "
+                f"not a soarlab run directory (no {MANIFEST}); choose a new or empty directory"
+            )
+        return make_out_dir(path)
+    root = make_out_dir(root, "default run root (no --out)")
     for index in range(1, 10_000):
         path = root / (default_name if index == 1 else f"{default_name}-{index}")
         try:

@@ -15,8 +15,10 @@ enters the table, so it is reproducible bytewise.
 from __future__ import annotations
 
 import copy
+import hashlib
 import io
 import itertools
+import json
 import math
 import multiprocessing
 import shutil
@@ -37,6 +39,8 @@ from soarlab.scenario.schema import Scenario
 
 EXECUTORS: Final = ("process", "dask")
 FIXED_COLUMNS: Final = ("cell", "rollout", "seed", "retries")
+TABLE_SUFFIX: Final = ".parquet"
+TABLE_METADATA_KEY: Final = "soarlab.sweep"
 
 Task = tuple[int, int]
 """``(cell, roll-out index)``."""
@@ -352,14 +356,88 @@ def sweep_table(sweep: Sweep, rows: Mapping[Task, dict[str, Any]], retries: Mapp
     return pa.table(arrays)
 
 
-def write_table(table: Any, path: str | Path) -> Path:
-    """Write the table as Parquet (zstd), atomically; the same table gives the same bytes."""
-    import pyarrow.parquet as pq
+def sweep_digest(sweep: Sweep) -> str:
+    """The sha256 of what determines a sweep's table: the swept keys and values, every cell's resolved
+    scenario and the roll-outs per cell (not the sweep file's path)."""
+    from soarlab.scenario.load import scenario_to_dict
 
-    from soarlab.runs import atomic_write_bytes
+    document = {
+        "keys": list(sweep.keys),
+        "values": [list(point) for point in sweep.values],
+        "seeds": sweep.seeds,
+        "cells": [scenario_to_dict(cell) for cell in sweep.cells],
+    }
+    return hashlib.sha256(json.dumps(document, sort_keys=True).encode("utf-8")).hexdigest()
+
+
+def _identity(sweep: Sweep) -> dict[str, Any]:
+    digest = sweep_digest(sweep)
+    return {"sweep_sha256": digest, "keys": list(sweep.keys), "cells": len(sweep.cells), "seeds": sweep.seeds}
+
+
+def _describe(identity: Mapping[str, Any]) -> str:
+    keys = ", ".join(map(str, identity.get("keys", [])))
+    return f"grid {keys}: {identity.get('cells')} cell(s) x {identity.get('seeds')} roll-out(s)"
+
+
+def check_table_path(path: str | Path, sweep: Sweep | None = None, option: str = "--out") -> Path:
+    """Refuse, before anything flies, a table path that cannot take the table: a directory, a suffix
+    other than ``.parquet``, a parent that is a file or not writable, or (given ``sweep``) an existing
+    file that is not the table of this very sweep, which would be lost. ParameterError names ``option``,
+    the path and what was expected."""
+    from soarlab import runs
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        raise ParameterError(f"{option} {path}: is a directory, expected a {TABLE_SUFFIX} file path")
+    if path.suffix != TABLE_SUFFIX:
+        raise ParameterError(
+            f"{option} {path}: suffix {path.suffix or '(none)'!r}, expected a {TABLE_SUFFIX} file path "
+            "(the sweep table is written as Parquet only)"
+        )
+    runs.check_out_dir(path.parent, option, shown=path)
+    if sweep is None or not path.exists():
+        return path
+    stored = _stored_identity(path)
+    if stored is not None and stored.get("sweep_sha256") == sweep_digest(sweep):
+        return path  # this sweep's own table: flying it again gives the same rows
+    what = (
+        "does not record which sweep wrote it (not a soarlab sweep table, or an older one)"
+        if stored is None
+        else f"holds the table of a different sweep ({_describe(stored)})"
+    )
+    raise ParameterError(
+        f"{option} {path}: {what}; expected a new path or this sweep's own table "
+        f"({_describe(_identity(sweep))}): choose another {option} or delete the file"
+    )
+
+
+def _stored_identity(path: Path) -> dict[str, Any] | None:
+    """The sweep identity a table written by ``write_table`` carries, or None for any other file."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        metadata = pq.read_schema(path).metadata or {}
+        stored = json.loads(metadata[TABLE_METADATA_KEY.encode()])
+    except (OSError, pa.ArrowException, KeyError, ValueError):
+        return None
+    return stored if isinstance(stored, dict) else None
+
+
+def write_table(table: Any, path: str | Path, sweep: Sweep | None = None) -> Path:
+    """Write the table as Parquet (zstd), atomically, after ``check_table_path``; the same table gives
+    the same bytes. Given ``sweep``, the table's schema metadata records which sweep it holds
+    (``sweep_digest``, keys, cells, seeds), so a later sweep refuses to replace it unless it is the same."""
+    import pyarrow.parquet as pq
+
+    from soarlab.runs import atomic_write_bytes, make_out_dir
+
+    path = check_table_path(path, sweep)
+    make_out_dir(path.parent)
+    if sweep is not None:
+        identity = json.dumps(_identity(sweep), sort_keys=True)
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), TABLE_METADATA_KEY: identity})
     buffer = io.BytesIO()
     pq.write_table(table, buffer, compression="zstd")
     return atomic_write_bytes(path, buffer.getvalue())
@@ -369,9 +447,11 @@ __all__ = [
     "EXECUTORS",
     "Sweep",
     "SweepFile",
+    "check_table_path",
     "fly_task",
     "load_sweep",
     "run_sweep",
+    "sweep_digest",
     "sweep_table",
     "write_table",
 ]

@@ -52,10 +52,12 @@ def default_out(scenario) -> str:
 
 
 def handle(args: argparse.Namespace) -> int:
+    from soarlab import runs
     from soarlab.batch import finished_rollouts, format_summary, run_batch
 
     scenario = load_from_args(args)
     out = args.out or default_out(scenario)
+    runs.check_out_dir(out)
     try:
         result = run_batch(
             scenario,

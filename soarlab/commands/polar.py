@@ -16,13 +16,16 @@ aircraft is flown wings level (beta = 0) at held alpha until steady, and airspee
 (horizontal airspeed / sink) are measured. The best glide and the minimum sink are then refined around
 the best grid points and flown again, and steady turns are flown at the best-glide alpha (the alpha
 soarlab holds by default) at banks of 5 to 50 deg; the summary gives 15, 30 and 45 deg. Prints the
-table and the summary, and writes into --out:
+table and the summary, and writes into --out (a new directory, or one without these files and not a
+soarlab run directory; the default is numbered -2, -3, ... when taken):
   polar.csv     every flight (kind, alpha, bank, airspeed, sink, glide ratio, turn radius, ...)
   polar.png     sink against airspeed with the best-glide tangent, and the turn performance
   summary.json  the summary figures, the backend, airframe and flight settings
 """
 
 
+DEFAULT_ROOT = Path("runs")
+OUTPUT_FILES = ("polar.csv", "polar.png", "summary.json")
 SUMMARY_BANKS_DEG = (15.0, 30.0, 45.0)
 PLOT_BANKS_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0)
 
@@ -49,7 +52,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out",
         type=Path,
         default=None,
-        help="output directory (default: runs/polar-<backend>-<airframe>/)",
+        help="output directory, refused if it holds a run or polar's files "
+        "(default: runs/polar-<backend>-<airframe>/, numbered if taken)",
     )
     parser.add_argument(
         "--alpha-min-deg", type=float, default=-1.0, help="first angle of attack (default: %(default)s)"
@@ -70,12 +74,16 @@ def run(args: argparse.Namespace) -> int:
     import dataclasses
     import math
 
+    from soarlab import runs
     from soarlab.aircraft.registry import build_aircraft, default_airframe
     from soarlab.errors import ParameterError, check_finite, check_positive
     from soarlab.polar import TURN_ALPHA_RULE, FlightSettings, measure_polar
 
     airframe = args.airframe or default_airframe(args.backend)
-    out = args.out if args.out is not None else Path("runs") / f"polar-{args.backend}-{airframe}"
+    if args.out is not None:
+        check_out(args.out)
+    else:
+        runs.check_out_dir(DEFAULT_ROOT, "default run root (no --out)")
     first = check_finite("--alpha-min-deg", args.alpha_min_deg)
     last = check_finite("--alpha-max-deg", args.alpha_max_deg)
     spacing = check_positive("--alpha-step-deg", args.alpha_step_deg)
@@ -96,7 +104,10 @@ def run(args: argparse.Namespace) -> int:
     print(_table(polar))
     print()
     print(_summary(polar))
-    out.mkdir(parents=True, exist_ok=True)
+    if args.out is not None:
+        out = runs.make_out_dir(check_out(args.out))
+    else:
+        out = runs.prepare_run_dir(None, f"polar-{args.backend}-{airframe}", root=DEFAULT_ROOT)
     _write_atomic(out / "polar.csv", "w", lambda f: f.write(_csv(polar)))
     _write_atomic(out / "polar.png", "wb", lambda f: _plot(polar, f, f"{args.backend} / {airframe}"))
     summary = {
@@ -113,6 +124,27 @@ def run(args: argparse.Namespace) -> int:
     if unsteady:
         print(f"warning: {len(unsteady)} grid point(s) did not reach a steady glide (marked 'no' above)")
     return 0
+
+
+def check_out(out: Path) -> Path:
+    """Refuse an ``--out`` that is not a usable directory, holds a soarlab run (whose summary.json polar
+    would replace) or holds any of polar's files, so nothing already written is lost."""
+    from soarlab import runs
+    from soarlab.errors import ParameterError
+
+    out = runs.check_out_dir(out)
+    if (out / runs.MANIFEST).exists():
+        raise ParameterError(
+            f"--out {out}: holds a soarlab run ({runs.MANIFEST}) whose {runs.SUMMARY} polar would "
+            "replace; expected a directory without a run: choose another --out"
+        )
+    taken = [name for name in OUTPUT_FILES if (out / name).exists()]
+    if taken:
+        raise ParameterError(
+            f"--out {out}: already holds {', '.join(taken)}, which polar would overwrite; "
+            "choose another --out or delete them"
+        )
+    return out
 
 
 def _deg(angle_rad: float) -> float:

@@ -21,7 +21,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file")
     parser.add_argument(
-        "--out", default=None, metavar="FILE", help="table path (default: runs/sweep-<name>.parquet)"
+        "--out",
+        default=None,
+        metavar="FILE.parquet",
+        help="table path (default: runs/sweep-<name>.parquet); checked before anything flies: an existing "
+        "file is replaced only if it is the table of this same sweep",
     )
     parser.add_argument("--executor", choices=("process", "dask"), default="process", help="(process)")
     parser.add_argument("--workers", type=int, default=None, metavar="N", help="processes (CPU count)")
@@ -42,10 +46,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     import os
 
-    from soarlab.sweep import load_sweep, run_sweep, write_table
+    from soarlab.runs import check_out_dir
+    from soarlab.sweep import check_table_path, load_sweep, run_sweep, write_table
 
     sweep = load_sweep(args.sweep)
-    out = Path(args.out or f"runs/sweep-{Path(args.sweep).stem}.parquet")
+    out = check_table_path(args.out or f"runs/sweep-{Path(args.sweep).stem}.parquet", sweep)
+    if args.keep_logs:
+        check_out_dir(out.with_name(f"{out.stem}-logs"), "--keep-logs")
     table = run_sweep(
         sweep,
         executor=args.executor,
@@ -54,7 +61,7 @@ def handle(args: argparse.Namespace) -> int:
         max_retries=args.max_retries,
         keep_logs=out.with_name(f"{out.stem}-logs") if args.keep_logs else None,
     )
-    path = write_table(table, out)
+    path = write_table(table, out, sweep)
     retried = sum(1 for value in table.column("retries").to_pylist() if value)
     print(
         f"soarlab sweep: {len(sweep.cells)} cell(s) x {sweep.seeds} roll-out(s) = {table.num_rows} rows "
