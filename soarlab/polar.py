@@ -46,7 +46,9 @@ re-fit cuts that error 25-fold, while the spacing stays wide enough for the ~1e-
 class SteadyFlight:
     """One steady flight condition (calm air, beta = 0). ``sink_mps`` is positive downwards;
     ``turn_radius_m`` is ``inf`` wings level. ``converged`` is False when a flown point did not
-    settle within the time allowed, or ended (``status``)."""
+    settle within the time allowed, or ended (``status``); ``spread`` is the larger peak-to-peak spread
+    of airspeed and sink over the measuring window, relative to their means (steady: within
+    ``FlightSettings.rel_tol``)."""
 
     alpha_rad: float
     mu_rad: float
@@ -59,6 +61,7 @@ class SteadyFlight:
     converged: bool = True
     status: FlightStatus = FlightStatus.FLYING
     flown_s: float = 0.0
+    spread: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -222,6 +225,9 @@ def fly_steady(
         if state.status.ended:
             break
         airspeed, sink = airspeed_sum / n_window, sink_sum / n_window
+        spread = max(
+            (airspeed_range[1] - airspeed_range[0]) / airspeed, (sink_range[1] - sink_range[0]) / abs(sink)
+        )
         steady = airspeed_range[1] - airspeed_range[0] <= settings.rel_tol * airspeed and sink_range[
             1
         ] - sink_range[0] <= settings.rel_tol * abs(sink)
@@ -239,9 +245,10 @@ def fly_steady(
                 turn_radius_m=horizontal / abs(turn_rate) if abs(turn_rate) > 1e-12 else math.inf,
                 converged=steady,
                 flown_s=state.t_s,
+                spread=spread,
             )
     nan = math.nan
-    return SteadyFlight(alpha_rad, mu_rad, nan, nan, nan, nan, nan, nan, False, state.status, state.t_s)
+    return SteadyFlight(alpha_rad, mu_rad, nan, nan, nan, nan, nan, nan, False, state.status, state.t_s, nan)
 
 
 def measure_polar(

@@ -111,6 +111,29 @@ def test_fly_steady_measures_through_the_protocol_only():
     assert point.turn_radius_m == pytest.approx(10.0 * math.cos(0.1) / 0.2, rel=1e-9)
 
 
+def test_an_unsettled_point_reports_its_spread():
+    """Started level at 15 m/s (the best glide is 15.9 m/s at gamma -2.5 deg), the point mass's phugoid
+    (decay time near 40 s) is still swinging after 60 s: not steady to 1e-5, and ``spread`` is the
+    larger relative peak-to-peak of airspeed and sink over the last 20 s window, recomputed here from the
+    same steps."""
+    settings = FlightSettings(settle_s=0.0, max_s=60.0)
+    point = fly_steady(
+        PointMassGlider(AIRFRAME, CalmAir()), AIRFRAME.best_glide_alpha_rad(), settings=settings
+    )
+    assert not point.converged and point.flown_s == pytest.approx(60.0)
+    glider = PointMassGlider(AIRFRAME, CalmAir())
+    state = glider.reset(InitialState(z_m=3000.0, V_mps=15.0, alpha_rad=AIRFRAME.best_glide_alpha_rad()))
+    command = Command(alpha_rad=AIRFRAME.best_glide_alpha_rad(), beta_rad=0.0, mu_rad=0.0)
+    window = []
+    for step in range(600):
+        state = glider.step(command, 0.1)
+        if step >= 400:
+            window.append((state.airspeed_mps, -state.zdot_mps))
+    airspeed, sink = (np.array(column) for column in zip(*window, strict=True))
+    expected = max(np.ptp(airspeed) / airspeed.mean(), np.ptp(sink) / abs(sink.mean()))
+    assert point.spread == pytest.approx(expected, rel=1e-12) and point.spread > 1e-5
+
+
 def test_fly_steady_reports_an_ended_flight():
     glider = PointMassGlider(AIRFRAME, CalmAir())
     point = fly_steady(glider, 0.05, settings=FlightSettings(start_z_m=5.0))

@@ -123,6 +123,15 @@ def run(args: argparse.Namespace) -> int:
     unsteady = [p for p in polar.points if not p.converged]
     if unsteady:
         print(f"warning: {len(unsteady)} grid point(s) did not reach a steady glide (marked 'no' above)")
+    unsteady_turns = [t for t in polar.turns if not t.converged]
+    if unsteady_turns:
+        worst = max(t.spread for t in unsteady_turns)
+        print(
+            f"warning: {len(unsteady_turns)} of {len(polar.turns)} turns did not settle to "
+            f"{settings.rel_tol:g} within {settings.max_s:g} s: over the last {settings.window_s:g} s window "
+            f"airspeed or sink still spread by up to {100 * worst:.3g} % peak to peak; their radius, sink "
+            "and airspeed are that window's means"
+        )
     return 0
 
 

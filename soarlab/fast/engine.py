@@ -200,6 +200,7 @@ def run(
     reached = [0.0]
 
     def advance(t_s: float) -> None:
+        t_s = min(t_s, bar.total)  # the last step may end a rounding past the duration
         bar.update(t_s - reached[0])
         reached[0] = t_s
 
