@@ -185,6 +185,12 @@ def default_rollout_fn(scenario: Scenario) -> RolloutFn:
     return fast.run_rollout if fast.unsupported_reason(scenario) is None else run_rollout
 
 
+def _compiled(rollout_fn: RolloutFn) -> bool:
+    """Whether ``rollout_fn`` is the fast engine's (which compiles kernels on first use)."""
+    module = getattr(rollout_fn, "__module__", "") or ""
+    return module.startswith("soarlab.fast")
+
+
 def run_batch(
     scenario: Scenario,
     out_dir: str | Path,
@@ -250,6 +256,17 @@ def run_batch(
 
         write_manifest("incomplete", "running")
         walls: dict[int, float] = {}
+        if used_workers > 1 and _compiled(rollout_fn):
+            # Each spawned worker would otherwise compile the kernels itself, all at once, on a fresh
+            # checkout (about a minute each); compiled here first, they load them from numba's cache.
+            if progress:
+                print(
+                    "soarlab: loading the fast engine (compiled once per checkout: about a minute)",
+                    file=sys.stderr,
+                )
+            from soarlab.fast import engine
+
+            engine.prepare(scenario)
         bar = _progress_bar(n_rollouts, len(reused), scenario.id, enabled=progress)
         try:
             for index, wall_s in _fly_all(rollout_fn, scenario, out_dir, todo, used_workers, keep_logs):

@@ -262,3 +262,18 @@ def test_rollout_scenario_changes_only_the_seed():
     flown = rollout_scenario(base, 3)
     assert flown.seed == rollout_seed(base.seed, 3)
     assert flown.model_copy(update={"seed": base.seed}) == base
+
+
+def test_a_parallel_fast_batch_prepares_the_kernels_once_before_its_workers(tmp_path, monkeypatch):
+    """Spawned workers would each compile the fast engine's kernels on a fresh checkout; the parent
+    compiles (or loads) them first, once, with the batch's own scenario cut to one control step."""
+    from soarlab.fast import engine
+
+    prepared = []
+    original = engine.prepare
+    monkeypatch.setattr(engine, "prepare", lambda scenario: prepared.append(scenario) or original(scenario))
+    scenario = load_scenario(SCENARIOS / "thermal_birth.yaml", ["duration_s=0.5", "logging.figures=false"])
+    run_batch(scenario, tmp_path / "b", 2, workers=2)
+    assert [s.id for s in prepared] == ["thermal_birth"]
+    run_batch(scenario, tmp_path / "c", 2, workers=1)  # one worker: this process compiles anyway
+    assert len(prepared) == 1

@@ -182,6 +182,12 @@ def _fly_rollouts(rollouts, chunk_steps: int, parallel: bool | None, on_progress
     return ends
 
 
+def prepare(scenario: Scenario) -> None:
+    """Compile, or load from numba's cache, the kernels a flight of ``scenario`` uses, by flying its
+    first control step here: processes spawned afterwards load them from the cache."""
+    fly([scenario.model_copy(update={"duration_s": scenario.timing.control_dt_s})], parallel=False)
+
+
 def fly_one(scenario: Scenario, **options: Any) -> FastResult:
     """Fly one scenario (options as ``fly``); raise as ``sim.run`` does when a soarlab error ends it."""
     result = fly([scenario], parallel=False, **options)[0]
