@@ -19,7 +19,7 @@ from soarlab.aircraft.base import Aircraft, AircraftState, Command, FlightStatus
 from soarlab.aircraft.registry import build_aircraft
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.registry import build_controller
-from soarlab.errors import SoarlabError
+from soarlab.errors import ParameterError, SoarlabError
 from soarlab.scenario.schema import Scenario
 from soarlab.seeding import generator, seed_sequence
 
@@ -101,6 +101,7 @@ def build(scenario: Scenario, *, compiled_wind: bool | None = None) -> Flight:
 
         wind = compiled_field(field, scenario.duration_s)
     aircraft = build_aircraft(scenario.backend, wind, scenario.aircraft.airframe, scenario.aircraft.options)
+    check_alpha_range(scenario, getattr(aircraft, "airframe", None))
     alpha_cfg = scenario.controller.alpha
     inner = build_controller(
         scenario.controller.type,
@@ -126,6 +127,33 @@ def build(scenario: Scenario, *, compiled_wind: bool | None = None) -> Flight:
         control_dt_s=scenario.timing.control_dt_s,
     )
     return Flight(scenario, field, aircraft, controller, initial_state(scenario))
+
+
+def check_alpha_range(scenario: Scenario, airframe: Any) -> None:
+    """Refuse a start alpha or a held alpha outside the airframe's flyable range.
+
+    Both backends end a flight with status STALL once the air-relative alpha leaves
+    ``[airframe.alpha_min_rad, airframe.alpha_max_rad]`` (``BeelerAirframe``; ``JSBSimAirframe`` has its
+    own range per airframe), so such a value would stall at the first step. ``controller.alpha.alpha_deg``
+    is the alpha every alpha mode holds or damps about (``soarlab.control.alpha``). An airframe without
+    the range (a backend of another kind) is not checked.
+    """
+    low_rad = getattr(airframe, "alpha_min_rad", None)
+    high_rad = getattr(airframe, "alpha_max_rad", None)
+    if low_rad is None or high_rad is None:
+        return
+    name = getattr(airframe, "name", type(airframe).__name__)
+    low_deg, high_deg = math.degrees(low_rad), math.degrees(high_rad)
+    for key, value_deg in (
+        ("initial.alpha_deg", scenario.initial.alpha_deg),
+        ("controller.alpha.alpha_deg", scenario.controller.alpha.alpha_deg),
+    ):
+        if value_deg is not None and not low_rad <= math.radians(value_deg) <= high_rad:
+            raise ParameterError(
+                f"{key}: must be within the flyable range of airframe {name!r} on {scenario.backend}, "
+                f"[{low_deg:g}, {high_deg:g}] deg (outside it the flight stalls at once), "
+                f"got {value_deg:g} deg"
+            )
 
 
 class _Recorder:
@@ -207,6 +235,10 @@ def fly(
     state = aircraft.reset(flight.initial)
     command = controller.reset(state)
     recorder.record(0, state, command, force=True)
+    # A start the backend already reports as ended (stalled by the wind there, say) ends the flight at
+    # t = 0 like any later stall: a normal end with its status, and no step is flown.
+    if state.status is not flying:
+        n_steps = 0
     step = 0
     interrupted = ""
     try:
@@ -310,7 +342,8 @@ def run(
     if outcome.interrupted.startswith("interrupted"):
         raise KeyboardInterrupt
     if outcome.interrupted:
-        raise SoarlabError(outcome.interrupted)
+        # The manifest's reason says "error: ..."; the CLI adds its own "error:".
+        raise SoarlabError(outcome.interrupted.removeprefix("error: "))
     return RunResult(out_dir, outcome, summary)
 
 

@@ -1,7 +1,8 @@
 """Read a scenario file, apply command-line overrides, validate, and report errors by key path.
 
 Errors read like ``atmosphere.thermals.count: must be >= 0, got -2``: the dotted key path, what was
-expected, and the bad value. YAML syntax errors give the line and column.
+expected, and the bad value. YAML syntax errors give the line and column, a key given twice in one
+mapping (which ``yaml.safe_load`` would silently resolve to the last value) the lines of both.
 """
 
 from __future__ import annotations
@@ -53,12 +54,14 @@ def format_validation_error(error: ValidationError, source: str) -> str:
     """One line per problem: ``key.path: expectation, got value``."""
     lines = [f"{source}: invalid scenario ({error.error_count()} problem(s))"]
     for item in error.errors():
-        path = ".".join(str(part) for part in item["loc"]) or "(top level)"
+        path = ".".join(str(part) for part in item["loc"])
         kind = item["type"]
         if kind == "value_error":
             message = str(item["ctx"]["error"]) if "ctx" in item else item["msg"]
-            lines.append(f"  {path}: {message}")
+            # A check across keys (a model validator) has no path of its own; its message names the keys.
+            lines.append(f"  {path}: {message}" if path else f"  {message}")
             continue
+        path = path or "(top level)"
         describe = _EXPECTATIONS.get(kind)
         expectation = describe(item.get("ctx", {})) if describe else item["msg"]
         if kind == "missing":
@@ -101,23 +104,70 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str]) -> dict[st
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Parse a YAML file into a mapping; syntax errors name the file, line and column."""
+    """Parse a YAML file into a mapping; syntax errors name the file, line and column, duplicate keys
+    their key paths and lines."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise ScenarioError(f"{path}: cannot read scenario file ({error.strerror})") from None
+    loader = yaml.SafeLoader(text)
     try:
-        data = yaml.safe_load(text)
+        node = loader.get_single_node()
+        if node is not None:
+            duplicates = duplicate_keys(node)
+            if duplicates:
+                head = f"{path}: {len(duplicates)} key(s) given twice in one mapping"
+                raise ScenarioError("\n  ".join((head, *duplicates)))
+        data = loader.construct_document(node) if node is not None else None
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
         raise ScenarioError(f"{path}: YAML syntax error at {where}: {error.problem or error}") from None
     except yaml.YAMLError as error:
         raise ScenarioError(f"{path}: YAML error: {error}") from None
+    finally:
+        loader.dispose()
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: expected a mapping of keys at the top level, got {type(data).__name__}")
     return data
+
+
+def duplicate_keys(root: yaml.Node) -> list[str]:
+    """``key.path: duplicate key (lines a and b)`` for every key given twice in one mapping, in line order.
+
+    Keys compare as their resolved tag and text (``seed`` and ``"seed"`` are the same key); a merge key
+    (``<<``) is YAML's own way of overriding and is skipped. Lines are 1-based.
+    """
+    found: list[tuple[int, str]] = []
+    stack: list[tuple[yaml.Node, tuple[str, ...]]] = [(root, ())]
+    visited: set[int] = set()  # an alias is the same node object again
+    while stack:
+        node, where = stack.pop()
+        if id(node) in visited:
+            continue
+        visited.add(id(node))
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((item, (*where, str(i))) for i, item in enumerate(node.value))
+        elif isinstance(node, yaml.MappingNode):
+            first: dict[tuple[str, str], yaml.Mark] = {}
+            for key_node, value_node in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                text = key_node.value if isinstance(key_node, yaml.ScalarNode) else str(key_node.start_mark)
+                key, mark = (key_node.tag, text), key_node.start_mark
+                if key in first:
+                    was = first[key]
+                    lines = (
+                        f"line {mark.line + 1}, columns {was.column + 1} and {mark.column + 1}"
+                        if was.line == mark.line
+                        else f"lines {was.line + 1} and {mark.line + 1}"
+                    )
+                    found.append((mark.line, f"{'.'.join((*where, text))}: duplicate key ({lines})"))
+                else:
+                    first[key] = mark
+                stack.append((value_node, (*where, text)))
+    return [message for _, message in sorted(found)]
 
 
 def validate_mapping(raw: Mapping[str, Any], source: str = "scenario") -> Scenario:
