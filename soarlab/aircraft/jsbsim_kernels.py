@@ -22,12 +22,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, types
-from numba.core.types import ExternalFunction
+from numba import njit
 
 from soarlab._numba import drop_stale_cache
 from soarlab.aircraft.autopilot import InnerLoopParams, LoopGains
-from soarlab.fast.kernels import _hypot, _square
+from soarlab.fast.kernels import _hypot, _remainder, _square
 from soarlab.units import G_MPS2, M_PER_FT, RAD_PER_DEG
 
 drop_stale_cache(__file__)
@@ -36,7 +35,6 @@ MU_LIMIT_RAD = 80.0 * RAD_PER_DEG
 GAMMA_LIMIT_RAD = 89.0 * RAD_PER_DEG
 MIN_AIRSPEED_MPS = 1.0
 """Flight-end limits (the backend's module docstring): |mu|, |gamma| above these, airspeed below."""
-_remainder = ExternalFunction("remainder", types.float64(types.float64, types.float64))
 _TWO_PI = 2.0 * math.pi
 
 # Status codes of ``sense``/``read_out``, in ``STATUS_NAMES`` order (the backend maps them to

@@ -172,7 +172,7 @@ def begin(params, st, fb, ib, t, x, y, z, values, wn, we, wu, status, alpha_air,
         _v1(fb, ib, UNIFORMS),
     )  # fmt: skip
     _record(params, st, fb, ib, True)
-    if s.error or p.n_steps == 0:
+    if s.error or p.n_steps == 0 or s.status != FLYING:  # a start already ended: no step is flown
         s.done = 1
         return 0.0, 0.0, 0.0, FLIGHT_DONE
     s.step = 1

@@ -38,6 +38,7 @@ import math
 import numpy as np
 from llvmlite import ir
 from numba import njit, prange, types
+from numba.core.types import ExternalFunction
 from numba.extending import intrinsic
 
 from soarlab._numba import drop_stale_cache
@@ -109,6 +110,8 @@ drop_stale_cache(__file__)
 _MIDPOINTS = np.ascontiguousarray(_ROW_MIDPOINTS)
 _SHAPE_K = np.ascontiguousarray(SHAPE_TABLE[:, 1:])
 _TWO_PI = 2.0 * math.pi
+_remainder = ExternalFunction("remainder", types.float64(types.float64, types.float64))
+"""The C library's ``remainder`` (IEEE 754: exact, as CPython's ``math.remainder``)."""
 _MANTISSA = (1 << 52) - 1
 _DBL_MIN = 2.2250738585072014e-308
 _CBRT_FACTOR = np.array(
@@ -363,13 +366,17 @@ def _wrap(angle: float) -> float:
     """``base.wrap_angle_rad``: ``math.remainder(angle, 2 pi)`` with -pi mapped to pi.
 
     For ``|angle| < 3 pi`` the remainder is ``angle - n 2pi`` with ``n`` in {-1, 0, 1} (ties to even at
-    ``|angle| = pi``), and the subtraction is exact (Sterbenz), so this equals it. Only such angles come
-    here (a course just integrated, a heading error); larger ones would be reduced step by step.
+    ``|angle| = pi``), and the subtraction is exact (Sterbenz), so this equals it; that is every angle of
+    an ordinary flight (a course just integrated, a heading error). Larger ones (a course after a
+    diverging step) go to the C library's ``remainder``, exact as CPython's is.
     """
-    while angle > math.pi:
-        angle -= _TWO_PI
-    while angle < -math.pi:
-        angle += _TWO_PI
+    if -3.0 * math.pi < angle < 3.0 * math.pi:
+        while angle > math.pi:
+            angle -= _TWO_PI
+        while angle < -math.pi:
+            angle += _TWO_PI
+    else:
+        angle = _remainder(angle, _TWO_PI)
     return math.pi if angle == -math.pi else angle
 
 
@@ -1249,7 +1256,7 @@ def _advance(
             return
         _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms)
         _record(p, s, theta, True, traj, traj_n, theta_log, theta_n, therm, therm_n)
-        if s.error or p.n_steps == 0:
+        if s.error or p.n_steps == 0 or s.status != FLYING:  # a start already ended: no step is flown
             s.done = 1
             return
     for _ in range(n_chunk):
