@@ -49,5 +49,6 @@ def summarise(traj: Any, *, circling_bank_deg: float = CIRCLING_BANK_DEG) -> dic
         "fraction_guard": float(guard.mean()),
     }
     if "reward_mps" in traj:
-        summary["mean_reward_mps"] = float(np.nanmean(traj["reward_mps"].to_numpy()))
+        rewards = traj["reward_mps"].to_numpy()  # NaN before the first reward (a flight of 0-1 steps)
+        summary["mean_reward_mps"] = math.nan if np.isnan(rewards).all() else float(np.nanmean(rewards))
     return summary

@@ -71,10 +71,11 @@ def format_summary(scenario, s: dict, run_dir) -> str:
     lines = [
         f"soarlab run: {scenario.id} on {scenario.backend}, controller {scenario.controller.type}, "
         f"seed {scenario.seed}",
-        f"  flight        {s['flight_status']} at t = {s['t_end_s']:.1f} s of {scenario.duration_s:g} s",
+        f"  flight        {_flight_line(s, scenario.duration_s)}",
         f"  altitude      {s['z_start_m']:.1f} -> {s['z_end_m']:.1f} m  "
-        f"(change {s['altitude_change_m']:+.1f} m, max {s['z_max_m']:.1f} m)",
-        f"  energy        change {s['energy_change_m']:+.1f} m  (mean sink {s['mean_sink_mps']:.3f} m/s)",
+        f"(change {s['altitude_change_m']:+.1f} m, max {s['z_max_m']:.1f} m, mean sink "
+        f"{_fmt(s['mean_sink_mps'], '.3f')} m/s)",
+        f"  energy        change {s['energy_change_m']:+.1f} m (energy height: altitude + V^2 / 2g)",
         f"  circling      {s['time_circling_s']:.1f} s ({100 * s['fraction_circling']:.0f} %), climb while "
         f"circling {_fmt(s['climb_rate_circling_mps'])} m/s",
         f"  attitude      mean |mu| {s['mean_abs_mu_deg']:.2f} deg, "
@@ -83,11 +84,18 @@ def format_summary(scenario, s: dict, run_dir) -> str:
         f"{100 * s['fraction_guard']:.0f} %",
     ]
     if "mean_reward_mps" in s:
-        lines.append(f"  reward        mean {s['mean_reward_mps']:+.4f} m/s")
+        reward = s["mean_reward_mps"]
+        lines.append(f"  reward        mean {_fmt(reward, '+.4f')} m/s")
     lines.append(f"  speed         {s['steps_per_s']:.0f} control steps/s ({s['wall_time_s']:.1f} s wall)")
     lines.append(f"  run directory {run_dir}")
     return "\n".join(lines)
 
 
-def _fmt(value: float) -> str:
-    return "n/a" if math.isnan(value) else f"{value:+.2f}"
+def _flight_line(s: dict, duration_s: float) -> str:
+    if s["flight_status"] == "flying":
+        return f"flew the whole {duration_s:g} s"
+    return f"ended at t = {s['t_end_s']:.1f} s of {duration_s:g} s: {s['flight_status'].replace('_', ' ')}"
+
+
+def _fmt(value: float, spec: str = "+.2f") -> str:
+    return "n/a" if math.isnan(value) else format(value, spec)
