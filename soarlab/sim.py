@@ -302,6 +302,7 @@ def run(
     last = [0.0]
 
     def advance(t_s: float) -> None:
+        t_s = min(t_s, bar.total)  # the last step may end a rounding past the duration
         bar.update(t_s - last[0])
         last[0] = t_s
 
