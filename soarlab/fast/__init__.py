@@ -10,7 +10,8 @@ JSBSim backend (``jsbsim_loop``: JSBSim's own calls stay in Python, one roll-out
 - ``fly(scenarios, ...) -> list[FastResult]``: one roll-out per scenario, all in lockstep;
 - ``fly_one(scenario, ...) -> FastResult``: one roll-out, raising on a soarlab error as ``sim.run`` does;
 - ``run(scenario, out_dir) -> dict``: ``sim.run`` (the same run directory), returning the summary;
-- ``run_rollout(scenario, index, out_dir) -> dict``: ``soarlab.batch.run_rollout`` (same row).
+- ``run_rollout(scenario, index, out_dir) -> dict``: ``soarlab.batch.run_rollout`` (same row);
+- ``prepare(scenario)``: compile (or load) the kernels a flight of ``scenario`` needs, in this process.
 
 ``point_field.CompiledField`` lends the compiled field to the other backends: ``soarlab.sim.build``
 gives the JSBSim backend the field's one-point wind through it (the same numbers, ten times faster).
@@ -21,14 +22,20 @@ The first call compiles the kernels (about 30 s); numba caches them next to the 
 
 from __future__ import annotations
 
-from soarlab.fast.engine import (
-    DEFAULT_CHUNK_STEPS,
-    FastResult,
-    fly,
-    fly_one,
-    run,
-    run_rollout,
-    unsupported_reason,
-)
+from typing import Any
 
-__all__ = ["DEFAULT_CHUNK_STEPS", "FastResult", "fly", "fly_one", "run", "run_rollout", "unsupported_reason"]
+from soarlab.fast.coverage import unsupported_reason
+
+_ENGINE = ("DEFAULT_CHUNK_STEPS", "FastResult", "fly", "fly_one", "prepare", "run", "run_rollout")
+"""Loaded from ``engine`` (and so numba) on first use: asking ``unsupported_reason`` loads neither."""
+
+
+def __getattr__(name: str) -> Any:
+    if name in _ENGINE:
+        from soarlab.fast import engine
+
+        return getattr(engine, name)
+    raise AttributeError(f"module 'soarlab.fast' has no attribute {name!r}")
+
+
+__all__ = [*_ENGINE, "unsupported_reason"]

@@ -37,6 +37,7 @@ from soarlab.control.arena import ArenaGuard
 from soarlab.control.q_learning import QLearningController, save_theta
 from soarlab.errors import ParameterError, SoarlabError
 from soarlab.fast import jsbsim_loop, kernels
+from soarlab.fast.coverage import unsupported_reason
 from soarlab.fast.layout import (
     ACTING_ROWS,
     ALPHA_MODES,
@@ -72,17 +73,6 @@ _ALPHA_MODE_OF: Final = {
     GammadotDamping: "damped",
     AirRelativeAlpha: "air_relative",
 }
-
-
-def unsupported_reason(scenario: Scenario) -> str | None:
-    """Why the fast engine cannot fly ``scenario`` (None if it can): it covers the point mass and the
-    JSBSim backend (``jsbsim_loop``) flown by the Q-learner under the arena guard; everything else
-    flies through ``soarlab.sim``."""
-    if scenario.backend not in ("pointmass", "jsbsim"):
-        return f"backend {scenario.backend!r} (the fast engine flies the point mass and jsbsim only)"
-    if scenario.controller.type != "qlearning":
-        return f"controller {scenario.controller.type!r} (the fast engine flies the Q-learner only)"
-    return None
 
 
 @dataclass

@@ -1,0 +1,17 @@
+"""Which scenarios the fast engine flies: a question answered without loading numba (``soarlab run``
+asks it of every flight to offer ``--engine fast``)."""
+
+from __future__ import annotations
+
+from soarlab.scenario.schema import Scenario
+
+
+def unsupported_reason(scenario: Scenario) -> str | None:
+    """Why the fast engine cannot fly ``scenario`` (None if it can): it covers the point mass and the
+    JSBSim backend (``jsbsim_loop``) flown by the Q-learner under the arena guard; everything else
+    flies through ``soarlab.sim``."""
+    if scenario.backend not in ("pointmass", "jsbsim"):
+        return f"backend {scenario.backend!r} (the fast engine flies the point mass and jsbsim only)"
+    if scenario.controller.type != "qlearning":
+        return f"controller {scenario.controller.type!r} (the fast engine flies the Q-learner only)"
+    return None
