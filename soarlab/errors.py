@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 
 class SoarlabError(Exception):
     """Base class of every error soarlab raises on purpose."""
@@ -23,7 +25,10 @@ class BackendError(SoarlabError):
 
 
 def check_finite(name: str, value: Any) -> float:
-    """Return ``value`` as a float, or raise naming ``name`` if it is not a finite number."""
+    """Return ``value`` as a float, or raise naming ``name`` if it is not a finite number (a boolean is
+    not one, though Python would read True as 1.0)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name}: expected a finite number, got {value!r} (a boolean)")
     try:
         number = float(value)
     except (TypeError, ValueError):

@@ -1,0 +1,46 @@
+"""The shared input checks (soarlab/errors.py): a message naming the parameter, the bad value and
+what was expected; numbers only, booleans refused although Python reads True as 1.0."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from soarlab.cli import main
+from soarlab.errors import ParameterError, check_finite, check_non_negative, check_positive, check_range
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        (True, "x_m: expected a finite number, got True (a boolean)"),
+        (np.bool_(False), "x_m: expected a finite number, got np.False_ (a boolean)"),
+        ("ten", "x_m: expected a finite number, got 'ten'"),
+        (math.inf, "x_m: expected a finite number, got inf"),
+        (None, "x_m: expected a finite number, got None"),
+    ],
+)
+def test_what_is_not_a_finite_number_is_refused(value, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        check_finite("x_m", value)
+
+
+def test_numbers_pass_as_floats():
+    assert check_finite("x_m", 3) == 3.0 and isinstance(check_finite("x_m", 3), float)
+    assert check_finite("x_m", np.float32(0.5)) == 0.5
+    assert check_positive("V_mps", 1e-300) == 1e-300
+    assert check_non_negative("w_mps", 0) == 0.0
+    assert check_range("fraction", 1.0, 0.0, 1.0, low_open=True) == 1.0
+
+
+def test_a_boolean_aircraft_option_is_an_error_not_one(capsys):
+    """aircraft.options is a free mapping the schema cannot type (``isa`` is a real boolean there):
+    ``rho_kgpm3: true`` used to fly at 1.0 kg/m^3."""
+    scenario = Path(__file__).parents[1] / "scenarios" / "thermal_birth.yaml"
+    code = main(["validate", str(scenario), "--set", "aircraft.options.rho_kgpm3=true"])
+    assert code == 2
+    assert "rho_kgpm3: expected a finite number, got True (a boolean)" in capsys.readouterr().err
