@@ -200,3 +200,19 @@ def test_sweep_replaces_only_its_own_table(tmp_path, capsys, monkeypatch):
         "choose another --out or delete the file"
     )
     assert out.read_bytes() == table and foreign.read_bytes() == b"not a sweep table"
+
+
+def test_sweep_logs_of_another_sweep_are_not_replaced(tmp_path, capsys, no_flying):
+    """Without this sweep's table at --out nothing says the logs directory beside it is this sweep's:
+    its roll-outs would replace another sweep's run directories, so it is refused before flying."""
+    sweep = str(write_sweep(tmp_path / "one.yaml", "0.99"))
+    logs = tmp_path / "t-logs"
+    (logs / "cell000" / "000").mkdir(parents=True)
+    (logs / "cell000" / "000" / "summary.json").write_text("{}")
+    before = snapshot(tmp_path)
+    assert main(["sweep", sweep, "--out", str(tmp_path / "t.parquet"), "--keep-logs"]) == 2
+    assert error_of(capsys, "sweep") == (
+        f"--keep-logs {logs}: not empty, and {tmp_path / 't.parquet'} holds no table of this sweep to say "
+        "the logs are its own; expected a new or empty logs directory: move it or choose another --out"
+    )
+    assert snapshot(tmp_path) == before

@@ -46,13 +46,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     import os
 
+    from soarlab.errors import ParameterError
     from soarlab.runs import check_out_dir
     from soarlab.sweep import check_table_path, load_sweep, run_sweep, write_table
 
     sweep = load_sweep(args.sweep)
     out = check_table_path(args.out or f"runs/sweep-{Path(args.sweep).stem}.parquet", sweep)
     if args.keep_logs:
-        check_out_dir(out.with_name(f"{out.stem}-logs"), "--keep-logs")
+        logs = check_out_dir(out.with_name(f"{out.stem}-logs"), "--keep-logs")
+        # With this sweep's own table at --out the logs are its own too, and flown again the same;
+        # without it they may be another sweep's, which the roll-outs would replace.
+        if logs.is_dir() and any(logs.iterdir()) and not out.exists():
+            raise ParameterError(
+                f"--keep-logs {logs}: not empty, and {out} holds no table of this sweep to say the logs are "
+                "its own; expected a new or empty logs directory: move it or choose another --out"
+            )
     table = run_sweep(
         sweep,
         executor=args.executor,
