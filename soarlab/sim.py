@@ -360,21 +360,21 @@ def write_figures(run_dir: Path, flight: Flight) -> list[Path]:
     scales = getattr(flight.learner, "observation_scales", None)
     zdot_scale = getattr(scales, "zdot_mps", 5.0) if scales is not None else 5.0
     mu_scale = getattr(scales, "mu_rad", math.radians(25.0)) if scales is not None else math.radians(25.0)
+    s = flight.scenario
+    title = figures.run_title(s.id, s.backend, s.controller.type, s.seed)
     paths = [
         figures.flight_timeseries(
-            traj,
-            out / "timeseries.png",
-            zdot_scale_mps=zdot_scale,
-            mu_scale_rad=mu_scale,
-            title=flight.scenario.id,
+            traj, out / "timeseries.png", zdot_scale_mps=zdot_scale, mu_scale_rad=mu_scale, title=title
         ),
-        figures.trajectory_3d(traj, thermals, out / "trajectory_3d.png"),
+        figures.trajectory_3d(traj, thermals, out / "trajectory_3d.png", title=title),
         figures.ground_track(
-            traj, thermals, out / "ground_track.png", arena_radius_m=flight.scenario.arena.radius_m
+            traj, thermals, out / "ground_track.png", arena_radius_m=s.arena.radius_m, title=title
         ),
     ]
     if (run_dir / "theta.parquet").exists() or (run_dir / "theta.csv").exists():
-        paths.append(figures.theta_history(runs.read_table(run_dir, "theta"), out / "theta.png"))
+        reading = getattr(flight.learner, "reading", None)
+        theta = runs.read_table(run_dir, "theta")
+        paths.append(figures.theta_history(theta, out / "theta.png", reading=reading, title=title))
     return paths
 
 

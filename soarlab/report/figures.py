@@ -30,6 +30,7 @@ from matplotlib.patches import Circle, Patch
 from matplotlib.ticker import FormatStrFormatter, MaxNLocator, NullFormatter
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
+from soarlab.control.features import N_FEATURES, PAIRS_P, PAIRS_Q, READINGS, STEPS
 from soarlab.errors import ParameterError, check_finite, check_positive
 from soarlab.report.style import COLOURS, DEFAULT_DPI, new_figure, paper_style, save_png_atomic
 from soarlab.units import DEG_PER_RAD
@@ -38,6 +39,7 @@ TIMESERIES_SIZE_IN: Final = (7.5, 10.0)
 TRAJECTORY_3D_SIZE_IN: Final = (7.5, 6.5)
 GROUND_TRACK_SIZE_IN: Final = (8.0, 7.0)
 THETA_HISTORY_SIZE_IN: Final = (7.5, 6.5)
+THETA_PER_ACTION_SIZE_IN: Final = (10.0, 9.0)
 
 RADIUS_CLIP_M: Final = 1000.0
 """Turn radii above this are drawn at it: straight flight has R -> inf."""
@@ -48,6 +50,51 @@ _MAX_THERMAL_MARKERS: Final = 40
 _N_THERMAL_RINGS: Final = 7
 _MEAN_WINDOW_S: Final = 5.0
 _RADIUS_TICKS_M: Final = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Titles and labels
+# ---------------------------------------------------------------------------------------------------
+
+THETA_VARIABLES: Final = {
+    "post_action": (
+        "n(\\dot z)",
+        "n(\\dot\\gamma)",
+        "n(\\mu + \\Delta\\mu_a)",
+        "n(\\beta + \\Delta\\beta_a)",
+    ),
+    "per_action": ("n(\\dot z)", "n(\\dot\\gamma)", "n(\\mu)", "n(\\beta)"),
+    "increment": ("n(\\dot z)", "n(\\dot\\gamma)", "n(\\mu)", "\\Delta\\mu_a / \\delta\\mu"),
+}
+"""Per reading of ``soarlab.control.features``, the variables ``x1..x4`` its 15 features are monomials of
+(mathtext): the squashed observation, with action a's clipped increments ``Delta mu_a``, ``Delta beta_a``."""
+
+
+def run_title(scenario_id: str, backend: str, controller: str, seed: int) -> str:
+    """What was flown, worded as ``soarlab run`` prints it, for the title of every figure of a run:
+    ``"thermal_birth on pointmass, controller qlearning, seed 2"``."""
+    for name, value in (("scenario_id", scenario_id), ("backend", backend), ("controller", controller)):
+        if not isinstance(value, str) or not value:
+            raise ParameterError(f"{name}: expected a non-empty string, got {value!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ParameterError(f"seed: expected an integer, got {seed!r}")
+    return f"{scenario_id} on {backend}, controller {controller}, seed {int(seed)}"
+
+
+def feature_labels() -> tuple[str, ...]:
+    """The learner's 15 basis functions ``x_p x_q`` (``features.PAIRS_P``, ``PAIRS_Q``, ``x_0 = 1``;
+    MODELS.md §4) as mathtext, in theta's order: ``$1$``, ``$x_1$``, ..., ``$x_1 x_2$``, ..., ``$x_4^2$``."""
+    labels = []
+    for p, q in zip(PAIRS_P.tolist(), PAIRS_Q.tolist(), strict=True):
+        if q == 0:
+            labels.append("$1$")
+        elif p == 0:
+            labels.append(f"$x_{q}$")
+        elif p == q:
+            labels.append(f"$x_{p}^2$")
+        else:
+            labels.append(f"$x_{p} x_{q}$")
+    return tuple(labels)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -134,7 +181,8 @@ def flight_timeseries_figure(
     title: str | None = None,
     dpi: float = DEFAULT_DPI,
 ) -> Figure:
-    """The paper's Figure 4: altitude, reward, updraft felt, normalised ``zdot`` and ``mu``, turn radius.
+    """The paper's Figure 4: altitude, reward, updraft felt, normalised ``zdot`` and ``mu``, turn radius,
+    under ``title`` (e.g. ``run_title``).
 
     The reward is ``reward_mps`` when logged (the learner's), else ``energy_rate_mps``. Normalisation
     uses ``normalise`` with the controller's scales (MODELS.md §4). Intervals with
@@ -275,6 +323,7 @@ def trajectory_3d_figure(
     *,
     t_window_s: tuple[float, float] | None = None,
     colour_by: str = "wind_up_mps",
+    title: str | None = None,
     dpi: float = DEFAULT_DPI,
 ) -> Figure:
     """The paper's Figure 5: the 3-D trajectory (east, north, up) inside ``t_window_s``.
@@ -282,7 +331,7 @@ def trajectory_3d_figure(
     The path is coloured by ``colour_by`` (``"wind_up_mps"`` or ``"t_s"``). The thermal the glider
     spends most time in over the window (``dominant_thermal``) is drawn as its drifting centre line at
     the glider's height, with rings of its outer radius ``r2`` at a few instants, and its ground
-    shadow is drawn with the glider's.
+    shadow is drawn with the glider's. ``title`` (e.g. ``run_title``) goes above the figure.
     """
     if colour_by not in ("wind_up_mps", "t_s"):
         raise ParameterError(f"colour_by: expected 'wind_up_mps' or 't_s', got {colour_by!r}")
@@ -348,6 +397,8 @@ def trajectory_3d_figure(
         figure.colorbar(path, ax=ax, shrink=0.6, pad=0.04, aspect=30, label=label)
         ax.legend(loc="upper left", fontsize=8)
         ax.set_title(f"trajectory, t = {t_s[0]:.0f} to {t_s[-1]:.0f} s")
+        if title:
+            figure.suptitle(title)
     return figure
 
 
@@ -358,10 +409,13 @@ def trajectory_3d(
     *,
     t_window_s: tuple[float, float] | None = None,
     colour_by: str = "wind_up_mps",
+    title: str | None = None,
     dpi: float = DEFAULT_DPI,
 ) -> Path:
     """Write ``trajectory_3d_figure`` as a PNG at ``out_path`` (atomically) and return the path."""
-    figure = trajectory_3d_figure(traj, thermals, t_window_s=t_window_s, colour_by=colour_by, dpi=dpi)
+    figure = trajectory_3d_figure(
+        traj, thermals, t_window_s=t_window_s, colour_by=colour_by, title=title, dpi=dpi
+    )
     with paper_style():
         return save_png_atomic(figure, out_path)
 
@@ -415,6 +469,7 @@ def ground_track_figure(
     *,
     arena_radius_m: float,
     arena_centre_m: tuple[float, float] = (0.0, 0.0),
+    title: str | None = None,
     dpi: float = DEFAULT_DPI,
 ) -> Figure:
     """The paper's Figure 6: the ground track (east right, north up, equal scale) coloured by altitude.
@@ -422,7 +477,8 @@ def ground_track_figure(
     Drawn with it: the arena circle (``arena_centre_m`` is ``(x north, y east)``), each thermal's
     drifting centre with markers sized and coloured by its life-cycle ``c``, its outer radius ``r2``
     at the time of its peak ``c`` (the middle of the plateau), the stretches the arena guard flew, and
-    start and end markers. The axis limits always hold the whole arena circle.
+    start and end markers. The axis limits always hold the whole arena circle. ``title`` (e.g.
+    ``run_title``) goes above the figure.
     """
     _require_columns(traj, "traj", ("t_s", "x_m", "y_m", "z_m"))
     radius_m = check_positive("arena_radius_m", arena_radius_m)
@@ -506,6 +562,8 @@ def ground_track_figure(
             )
         figure.colorbar(track, ax=ax, shrink=0.85, pad=0.02, aspect=30, label="glider altitude $z$ [m]")
         figure.legend(handles=handles, loc="outside lower center", ncol=3)
+        if title:
+            figure.suptitle(title)
     return figure
 
 
@@ -516,11 +574,17 @@ def ground_track(
     *,
     arena_radius_m: float,
     arena_centre_m: tuple[float, float] = (0.0, 0.0),
+    title: str | None = None,
     dpi: float = DEFAULT_DPI,
 ) -> Path:
     """Write ``ground_track_figure`` as a PNG at ``out_path`` (atomically) and return the path."""
     figure = ground_track_figure(
-        traj, thermals, arena_radius_m=arena_radius_m, arena_centre_m=arena_centre_m, dpi=dpi
+        traj,
+        thermals,
+        arena_radius_m=arena_radius_m,
+        arena_centre_m=arena_centre_m,
+        title=title,
+        dpi=dpi,
     )
     with paper_style():
         return save_png_atomic(figure, out_path)
@@ -613,39 +677,76 @@ def _peak_index(c: np.ndarray, r2_m: np.ndarray) -> int | None:
 
 
 def theta_history_figure(
-    theta_log: pd.DataFrame, *, component_labels: Sequence[str] | None = None, dpi: float = DEFAULT_DPI
+    theta_log: pd.DataFrame,
+    *,
+    reading: str | None = None,
+    component_labels: Sequence[str] | None = None,
+    title: str | None = None,
+    dpi: float = DEFAULT_DPI,
 ) -> Figure:
     """Each component of the controller's parameter vector theta against time, and its 2-norm.
 
-    ``component_labels`` (one per component, e.g. the basis monomials) replace ``theta_i`` in the legend.
+    A theta of 15 weights (the ``post_action`` and ``increment`` readings of ``soarlab.control.features``)
+    is one panel whose legend names each weight's basis function (``feature_labels``) and, when
+    ``reading`` is given, what ``x1..x4`` are in it (``THETA_VARIABLES``). The ``per_action`` theta of
+    9 x 15 (logged raveled: column ``theta_{15 a + k}`` is action a's weight k) is one panel per action
+    on a shared scale, its rows the bank step and its columns the sideslip step (``features.STEPS``).
+    Any other length is labelled ``theta_i``. ``component_labels`` replace the legend's labels (one per
+    line colour: per column, or per feature for ``per_action``); ``title`` (e.g. ``run_title``) goes
+    above the figure.
     """
     t_s = _times(theta_log, "theta_log")
     columns = _theta_columns(theta_log)
-    if component_labels is None:
-        component_labels = [f"$\\theta_{{{i}}}$" for i in range(len(columns))]
-    elif len(component_labels) != len(columns):
-        raise ParameterError(
-            f"component_labels: expected {len(columns)} labels (one per theta column), "
-            f"got {len(component_labels)}"
-        )
     theta = theta_log[columns].to_numpy(dtype=float)
+    if reading is not None:
+        if reading not in THETA_VARIABLES:
+            raise ParameterError(f"reading: expected one of {sorted(THETA_VARIABLES)}, got {reading!r}")
+        shape = READINGS[reading].theta_shape
+        if len(columns) != math.prod(shape):
+            raise ParameterError(
+                f"theta_log: reading {reading!r} has a theta of shape {shape} ({math.prod(shape)} "
+                f"columns), got {len(columns)} theta columns"
+            )
+    per_action = READINGS["per_action"]
+    if len(columns) == math.prod(per_action.theta_shape) and reading in (None, "per_action"):
+        labels = _labels(component_labels, list(feature_labels()), "one per feature")
+        key = _variable_key("per_action")
+        with paper_style():
+            figure = new_figure(THETA_PER_ACTION_SIZE_IN, dpi)
+            ax_norm = _per_action_panels(figure, t_s, theta.reshape(-1, *per_action.theta_shape), labels, key)
+            _norm_panel(ax_norm, t_s, theta)
+            if title:
+                figure.suptitle(title)
+        return figure
 
+    if len(columns) == N_FEATURES:
+        default = [f"$\\theta_{{{k}}}$: {name}" for k, name in enumerate(feature_labels())]
+        key = _variable_key(reading)
+    else:
+        default, key = [f"$\\theta_{{{i}}}$" for i in range(len(columns))], None
+    labels = _labels(component_labels, default, "one per theta column")
     with paper_style():
         figure = new_figure(THETA_HISTORY_SIZE_IN, dpi)
         ax_c, ax_norm = figure.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": (2, 1)})
-        cmap = colormaps["tab20"] if len(columns) <= 20 else colormaps["viridis"].resampled(len(columns))
+        cmap = _component_colours(len(columns))
         for i in range(len(columns)):
-            ax_c.plot(t_s, theta[:, i], color=cmap(i), linewidth=0.9, label=component_labels[i])
+            ax_c.plot(t_s, theta[:, i], color=cmap(i), linewidth=0.9, label=labels[i])
         ax_c.axhline(0.0, color="0.3", linewidth=0.6, zorder=0)
         ax_c.set_ylabel("component $\\theta_i$")
-        ax_c.legend(
-            loc="upper left", bbox_to_anchor=(1.01, 1.0), ncol=1 if len(columns) <= 16 else 2, fontsize=8
+        legend = ax_c.legend(
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            ncol=1 if len(columns) <= 16 else 2,
+            fontsize=8,
+            title=key,
+            title_fontsize=8,
+            alignment="left",
         )
-        ax_norm.plot(t_s, np.linalg.norm(theta, axis=1), color="black")
-        ax_norm.set_ylabel("$\\|\\theta\\|_2$")
-        ax_norm.set_xlabel("time $t$ [s]")
-        ax_norm.set_xlim(t_s[0], t_s[-1])
+        legend.get_title().set_linespacing(1.4)
+        _norm_panel(ax_norm, t_s, theta)
         figure.align_ylabels((ax_c, ax_norm))
+        if title:
+            figure.suptitle(title)
     return figure
 
 
@@ -653,13 +754,80 @@ def theta_history(
     theta_log: pd.DataFrame,
     out_path: str | os.PathLike[str],
     *,
+    reading: str | None = None,
     component_labels: Sequence[str] | None = None,
+    title: str | None = None,
     dpi: float = DEFAULT_DPI,
 ) -> Path:
     """Write ``theta_history_figure`` as a PNG at ``out_path`` (atomically) and return the path."""
-    figure = theta_history_figure(theta_log, component_labels=component_labels, dpi=dpi)
+    figure = theta_history_figure(
+        theta_log, reading=reading, component_labels=component_labels, title=title, dpi=dpi
+    )
     with paper_style():
         return save_png_atomic(figure, out_path)
+
+
+def _per_action_panels(figure: Figure, t_s: np.ndarray, theta, labels: list[str], key: str):
+    """3 x 3 panels of ``theta[:, a, :]`` (row: bank step, column: sideslip step), a shared legend, and
+    below them an axes across the figure for the norm, which is returned."""
+    n_steps = len(STEPS)
+    grid = figure.add_gridspec(n_steps + 1, n_steps, height_ratios=(1.0,) * n_steps + (0.9,))
+    first = figure.add_subplot(grid[0, 0])
+    cmap = _component_colours(theta.shape[2])
+    for action in range(theta.shape[1]):
+        i, j = divmod(action, n_steps)
+        ax = first if action == 0 else figure.add_subplot(grid[i, j], sharex=first, sharey=first)
+        for k in range(theta.shape[2]):
+            ax.plot(t_s, theta[:, action, k], color=cmap(k), linewidth=0.8, label=labels[k])
+        ax.axhline(0.0, color="0.3", linewidth=0.6, zorder=0)
+        ax.set_title(
+            f"a = {action}: bank {_step_text(STEPS[i], 'mu')}, sideslip {_step_text(STEPS[j], 'beta')}",
+            fontsize=9,
+        )
+        ax.tick_params(labelbottom=i == n_steps - 1, labelleft=j == 0)
+        if j == 0:
+            ax.set_ylabel("$\\theta_{a,k}$")
+    figure.legend(
+        handles=first.lines[: theta.shape[2]],
+        loc="outside right upper",
+        fontsize=8,
+        title=key,
+        title_fontsize=8,
+        alignment="left",
+    ).get_title().set_linespacing(1.4)
+    return figure.add_subplot(grid[n_steps, :], sharex=first)
+
+
+def _step_text(step: int, angle: str) -> str:
+    """An increment as a title reads it: ``0``, ``+delta mu`` or ``-delta mu`` (mathtext)."""
+    return "0" if step == 0 else f"${'+' if step > 0 else '-'}\\delta\\{angle}$"
+
+
+def _norm_panel(ax, t_s: np.ndarray, theta: np.ndarray) -> None:
+    ax.plot(t_s, np.linalg.norm(theta, axis=1), color="black")
+    ax.set_ylabel("$\\|\\theta\\|_2$")
+    ax.set_xlabel("time $t$ [s]")
+    ax.set_xlim(t_s[0], t_s[-1])
+
+
+def _component_colours(n: int):
+    return colormaps["tab20"] if n <= 20 else colormaps["viridis"].resampled(n)
+
+
+def _labels(given: Sequence[str] | None, default: list[str], what: str) -> list[str]:
+    if given is None:
+        return default
+    if len(given) != len(default):
+        raise ParameterError(f"component_labels: expected {len(default)} labels ({what}), got {len(given)}")
+    return list(given)
+
+
+def _variable_key(reading: str | None) -> str:
+    """The legend title saying what ``x1..x4`` are for ``reading`` (MODELS.md §4)."""
+    if reading is None:
+        return "$x_1..x_4$: the learner's squashed inputs\n(reading not given)"
+    lines = [f"$x_{i} = {name}$" for i, name in enumerate(THETA_VARIABLES[reading], start=1)]
+    return f"features, reading {reading}:\n" + "\n".join(lines)
 
 
 # ---------------------------------------------------------------------------------------------------

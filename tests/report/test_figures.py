@@ -13,6 +13,7 @@ import pytest
 from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle, Rectangle
 
+from soarlab.control.features import FEATURE_NAMES, READINGS
 from soarlab.errors import ParameterError
 from soarlab.report import figures
 from soarlab.report.figures import (
@@ -367,3 +368,116 @@ def test_theta_history_orders_components_and_draws_the_norm(theta_log: pd.DataFr
         figures.theta_history_figure(theta_log.drop(columns="theta_1"), dpi=DPI)
     with pytest.raises(ParameterError, match="component_labels"):
         figures.theta_history_figure(theta_log, component_labels=["a", "b"], dpi=DPI)
+
+
+# ---------------------------------------------------------------------------------------------------
+# What was flown, on every figure; what each theta component is
+# ---------------------------------------------------------------------------------------------------
+
+
+def theta_of(n: int) -> pd.DataFrame:
+    """n components theta_i(t) = (i + 1) t / 60 s - 1 at 1 Hz over 60 s: each one its own line."""
+    t_s = np.arange(61.0)
+    return pd.DataFrame({"t_s": t_s, **{f"theta_{i}": (i + 1) * t_s / 60.0 - 1.0 for i in range(n)}})
+
+
+def test_run_title_says_what_was_flown() -> None:
+    assert figures.run_title("thermal_birth", "pointmass", "qlearning", 2) == (
+        "thermal_birth on pointmass, controller qlearning, seed 2"
+    )
+    assert figures.run_title("still_air", "jsbsim", "climb_rule", np.int64(7)).endswith("seed 7")
+    with pytest.raises(ParameterError, match="backend"):
+        figures.run_title("still_air", "", "qlearning", 1)
+    with pytest.raises(ParameterError, match="seed"):
+        figures.run_title("still_air", "pointmass", "qlearning", 1.5)
+
+
+def test_every_run_figure_carries_the_same_title(
+    traj: pd.DataFrame, thermals: pd.DataFrame, theta_log: pd.DataFrame
+) -> None:
+    title = figures.run_title("thermal_birth", "pointmass", "qlearning", 2)
+    built = [
+        figures.flight_timeseries_figure(traj, zdot_scale_mps=2.0, mu_scale_rad=0.5, title=title, dpi=DPI),
+        figures.trajectory_3d_figure(traj, thermals, title=title, dpi=DPI),
+        figures.ground_track_figure(traj, thermals, arena_radius_m=550.0, title=title, dpi=DPI),
+        figures.theta_history_figure(theta_log, reading="post_action", title=title, dpi=DPI),
+        figures.theta_history_figure(theta_of(135), title=title, dpi=DPI),
+    ]
+    assert [f.get_suptitle() for f in built] == [title] * len(built)
+    assert figures.ground_track_figure(traj, None, arena_radius_m=550.0, dpi=DPI).get_suptitle() == ""
+
+
+def test_feature_labels_are_the_learners_basis_in_its_order() -> None:
+    """features.FEATURE_NAMES spells x_p x_q as 'x1*x2' and x_p^2 as 'x1^2': the same 15 monomials."""
+    spelled = [
+        name.replace("*", " ")
+        .replace("x1", "x_1")
+        .replace("x2", "x_2")
+        .replace("x3", "x_3")
+        .replace("x4", "x_4")
+        for name in FEATURE_NAMES
+    ]
+    assert [label.strip("$") for label in figures.feature_labels()] == spelled
+    assert set(figures.THETA_VARIABLES) == set(READINGS)
+
+
+def legend_of(figure: matplotlib.figure.Figure):
+    return figure.legends[0] if figure.legends else figure.axes[0].get_legend()
+
+
+@pytest.mark.parametrize(
+    ("reading", "x4"),
+    [
+        ("post_action", "$x_4 = n(\\beta + \\Delta\\beta_a)$"),
+        ("increment", "$x_4 = \\Delta\\mu_a / \\delta\\mu$"),
+    ],
+)
+def test_theta_of_15_is_labelled_by_feature_and_its_variables(
+    theta_log: pd.DataFrame, reading: str, x4: str
+) -> None:
+    figure = figures.theta_history_figure(theta_log, reading=reading, dpi=DPI)
+    legend = legend_of(figure)
+    labels = [text.get_text() for text in legend.get_texts()]
+    assert labels[0] == "$\\theta_{0}$: $1$"
+    assert labels[7] == "$\\theta_{7}$: $x_1 x_3$"  # PAIRS_P[7], PAIRS_Q[7] = 1, 3
+    assert labels[14] == "$\\theta_{14}$: $x_4^2$"
+    key = legend.get_title().get_text()
+    assert reading in key and x4 in key and "$x_1 = n(\\dot z)$" in key
+    unknown = legend_of(figures.theta_history_figure(theta_log, dpi=DPI))
+    assert [t.get_text() for t in unknown.get_texts()] == labels  # the basis does not depend on the reading
+    assert "not given" in unknown.get_title().get_text()
+
+
+def test_per_action_theta_is_one_panel_per_action(theta_log: pd.DataFrame) -> None:
+    """Logged raveled from theta[a, k] (soarlab.sim): column theta_{15 a + k}. Action a = 3 i + j steps the
+    bank by STEPS[i] and the sideslip by STEPS[j] (features.STEPS)."""
+    log = theta_of(135)
+    figure = figures.theta_history_figure(log, reading="per_action", dpi=DPI)
+    *panels, ax_norm = figure.axes
+    assert len(panels) == 9
+    for action, ax in enumerate(panels):
+        assert len(ax.lines) == 15 + 1  # 15 weights and the zero line
+        for k in (0, 6, 14):
+            np.testing.assert_array_equal(ax.lines[k].get_ydata(), log[f"theta_{15 * action + k}"])
+    assert panels[0].get_title() == "a = 0: bank $-\\delta\\mu$, sideslip $-\\delta\\beta$"
+    assert panels[5].get_title() == "a = 5: bank 0, sideslip $+\\delta\\beta$"
+    assert panels[7].get_title() == "a = 7: bank $+\\delta\\mu$, sideslip 0"
+    expected = np.sqrt((log.drop(columns="t_s") ** 2).sum(axis=1))
+    np.testing.assert_allclose(ax_norm.lines[0].get_ydata(), expected, rtol=1e-12)
+    legend = legend_of(figure)
+    assert [t.get_text() for t in legend.get_texts()] == list(figures.feature_labels())
+    assert "$x_3 = n(\\mu)$" in legend.get_title().get_text()
+    assert figure.get_size_inches().tolist() == list(figures.THETA_PER_ACTION_SIZE_IN)
+    with pytest.raises(ParameterError, match=r"reading 'post_action' has a theta of shape \(15,\)"):
+        figures.theta_history_figure(log, reading="post_action", dpi=DPI)
+    with pytest.raises(ParameterError, match="reading: expected one of"):
+        figures.theta_history_figure(theta_log, reading="nope", dpi=DPI)
+    with pytest.raises(ParameterError, match=r"expected 15 labels \(one per feature\)"):
+        figures.theta_history_figure(log, component_labels=["a"] * 135, dpi=DPI)
+
+
+def test_theta_of_another_length_keeps_index_labels() -> None:
+    figure = figures.theta_history_figure(theta_of(4), dpi=DPI)
+    legend = legend_of(figure)
+    assert [t.get_text() for t in legend.get_texts()] == [f"$\\theta_{{{i}}}$" for i in range(4)]
+    assert legend.get_title().get_text() == ""
