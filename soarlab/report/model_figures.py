@@ -290,17 +290,22 @@ def convergence_figure(curves: Mapping[str, Convergence], *, dpi: float = DEFAUL
         )
         ax.set_xlabel("time $t$ [s]")
         ax.set_ylabel("$\\|\\theta_t - \\widehat{\\theta}_{opt}\\|_2$")
-        first = next(iter(curves.values()))
         counts = {c.error.shape[0] for c in curves.values()}
         over = f"{counts.pop()} roll-outs" if len(counts) == 1 else "the roll-outs"
         ax.set_title(f"Convergence of $\\theta$: mean $\\pm$ std over {over}")
-        ax.legend(
-            loc="upper center",
-            bbox_to_anchor=(0.5, -0.14),
-            frameon=False,
-            title=f"settled: the mean stays below {100 * first.fraction:g} % of its start (dotted lines)",
-        )
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False, title=settling_note(curves))
     return figure
+
+
+def settling_note(curves: Mapping[str, Convergence]) -> str:
+    """The convergence legend's title: what "settled" means, and where the dotted settling lines are, or
+    that no curve settled (then none is drawn)."""
+    fractions = sorted({c.fraction for c in curves.values()})
+    band = " or ".join(f"{100 * f:g} %" for f in fractions)
+    rule = f"the mean stays at or below {band} of its start"
+    if all(math.isnan(c.settling_time_s) for c in curves.values()):
+        return f"none settled within the flight (settled: {rule})"
+    return f"settled: {rule} (dotted lines)"
 
 
 def convergence_plot(

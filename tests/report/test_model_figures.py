@@ -175,3 +175,31 @@ def test_convergence_figure_plots_the_mean_on_a_log_axis(tmp_path: Path):
     path = model_figures.convergence_plot(curves, tmp_path / "fig3.png", dpi=DPI)
     size = model_figures.CONVERGENCE_SIZE_IN
     assert matplotlib.image.imread(path).shape[:2] == (round(size[1] * DPI), round(size[0] * DPI))
+
+
+def test_convergence_legend_names_dotted_lines_only_when_one_is_drawn():
+    """theta_0 = +-a for all t: theta_opt_hat = 0 and the mean error stays a, never below 10 % of its
+    start, so nothing settles and no dotted line is drawn; with one decaying scenario added, one is."""
+    t_s = np.arange(601) * 0.1
+
+    def constant(a: float) -> pd.DataFrame:
+        return pd.DataFrame(
+            {"t_s": t_s, **{f"theta_{i}": np.full_like(t_s, a if i == 0 else 0.0) for i in range(15)}}
+        )
+
+    stuck = analyse([constant(3.0), constant(-3.0)], dt_s=0.1)
+    assert math.isnan(stuck.settling_time_s)
+    figure = convergence_figure({"stuck": stuck}, dpi=DPI)
+    ax = figure.axes[0]
+    assert not [ln for ln in ax.get_lines() if ln.get_linestyle() == ":"]
+    note = ax.get_legend().get_title().get_text()
+    assert note == "none settled within the flight (settled: the mean stays at or below 10 % of its start)"
+    assert "dotted" not in note
+
+    fast = analyse([decaying(4.0, 5.0), decaying(-4.0, 5.0)], dt_s=0.1)
+    ax = convergence_figure({"stuck": stuck, "fast": fast}, dpi=DPI).axes[0]
+    assert len([ln for ln in ax.get_lines() if ln.get_linestyle() == ":"]) == 1
+    assert ax.get_legend().get_title().get_text() == (
+        "settled: the mean stays at or below 10 % of its start (dotted lines)"
+    )
+    assert "never settles" in line(ax, "stuck").get_label()
