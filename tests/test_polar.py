@@ -240,3 +240,44 @@ def test_polar_command_rejects_bad_arguments(tmp_path, capsys):
     assert main(["polar", "--out", str(tmp_path), "--airframe", "nope"]) == 2
     assert "airframe" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_polar_plot_limits_hold_every_plotted_point(monkeypatch):
+    """The command's default grid (-1 to 11.5 deg) reaches about 33 m/s at a sink over 3x the minimum,
+    past where the plot used to stop: every line's points (flown polar, tangent, markers, turns) must lie
+    inside its axes' limits, with a margin of at least 2 % of the span beyond the outermost point."""
+    import io
+
+    import matplotlib.figure
+
+    from soarlab.commands import polar as polar_command
+
+    alphas = [math.radians(-1.0 + 0.5 * i) for i in range(26)]
+    polar = analytic_polar(
+        AIRFRAME, alphas, banks_rad=[math.radians(b) for b in polar_command.PLOT_BANKS_DEG]
+    )
+    fastest = max(polar.points, key=lambda p: p.airspeed_mps)
+    assert fastest.airspeed_mps > 30.0 and fastest.sink_mps > 3.0 * polar.min_sink.sink_mps
+
+    drawn = []
+    original = matplotlib.figure.Figure.savefig
+    monkeypatch.setattr(
+        matplotlib.figure.Figure,
+        "savefig",
+        lambda self, *a, **k: (drawn.append(self), original(self, *a, **k)),
+    )
+    polar_command._plot(polar, io.BytesIO(), "pointmass / beeler_glider")
+    (figure,) = drawn
+    checked = 0
+    for ax in figure.axes:
+        for line in ax.get_lines():
+            x, y = (np.asarray(v, dtype=float) for v in line.get_data())
+            for values, limits in ((x, ax.get_xlim()), (y, ax.get_ylim())):
+                low, high = sorted(limits)
+                margin = 0.02 * (high - low)
+                assert values.min() >= low and values.max() <= high, (line.get_label(), limits)
+                # a margin beyond the outermost points; only the origin, where the axes start, may sit on one
+                assert values.min() - low >= margin or values.min() == low == 0.0, (line.get_label(), limits)
+                assert high - values.max() >= margin, (line.get_label(), limits)
+            checked += 1
+    assert checked >= 6  # flown polar, tangent, two markers, turn sink, turn radius

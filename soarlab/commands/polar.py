@@ -262,7 +262,7 @@ def _plot(polar: Any, file: IO[bytes], title: str) -> None:
     b, m = polar.best_glide, polar.min_sink
     fig, (ax, ax_turn) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)
     ax.plot([p.airspeed_mps for p in points], [p.sink_mps for p in points], "o-", ms=3, label="flown polar")
-    v_max = max(p.airspeed_mps for p in points if p.sink_mps <= 3.0 * m.sink_mps)
+    v_max = max(p.airspeed_mps for p in points)
     ax.plot(
         [0.0, v_max],
         [0.0, v_max * b.sink_mps / b.airspeed_mps],
@@ -274,8 +274,9 @@ def _plot(polar: Any, file: IO[bytes], title: str) -> None:
         [b.airspeed_mps], [b.sink_mps], "s", color="tab:red", label=f"best glide {b.airspeed_mps:.2f} m/s"
     )
     ax.plot([m.airspeed_mps], [m.sink_mps], "^", color="tab:green", label=f"min sink {m.sink_mps:.3f} m/s")
-    ax.set_xlim(0.0, 1.05 * v_max)
-    ax.set_ylim(bottom=0.0, top=min(3.0 * m.sink_mps, 1.05 * max(p.sink_mps for p in points)))
+    # Every plotted point in view: the tangent starts at the origin, the polar's fastest points sink most.
+    ax.set_xlim(0.0, 1.05 * max(v_max, b.airspeed_mps, m.airspeed_mps))
+    ax.set_ylim(bottom=0.0, top=1.05 * max(b.sink_mps, m.sink_mps, *(p.sink_mps for p in points)))
     ax.invert_yaxis()
     ax.set_xlabel("airspeed (m/s)")
     ax.set_ylabel("sink (m/s, down)")
