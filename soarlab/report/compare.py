@@ -1184,7 +1184,8 @@ def build_report(data: CompareData) -> tuple[Report, dict[str, Any]]:
         "Median and interquartile range (25 % .. 75 %) over the roll-outs. Altitude gain is "
         "z_end - z_start, energy gain the same of the energy height z + V^2/2g, time in lift the "
         "logged time with a positive vertical wind at the glider (fraction_in_lift x duration_s). "
-        "Controllers are ranked by median energy gain." + _noise_note(scenario),
+        "Controllers are ranked by median energy gain; equal medians share a rank (1, 1, 3)."
+        + _noise_note(scenario),
     )
     for label in labels:
         report.add("table", _league_table(data, label))
@@ -1334,6 +1335,15 @@ def _climb(batch: BatchData) -> Spread:
     return Spread.of(batch.table["climb_rate_circling_mps"])
 
 
+def competition_ranks(sorted_keys: Sequence[Any]) -> list[int]:
+    """Standard competition ranking ("1224") of keys sorted best first: equal keys share the rank of
+    the first of them, and the next key's rank counts every key before it (1, 1, 3)."""
+    ranks: list[int] = []
+    for i, key in enumerate(sorted_keys):
+        ranks.append(ranks[-1] if i and key == sorted_keys[i - 1] else i + 1)
+    return ranks
+
+
 def _league_table(data: CompareData, label: str) -> Table:
     batches = [data.batch(label, c) for c in data.controllers]
     spreads = {b.controller: league_spreads(b) for b in batches}
@@ -1347,7 +1357,8 @@ def _league_table(data: CompareData, label: str) -> Table:
         header += [f"{name} [{unit}] median", "IQR"]
     header.append("source")
     rows = []
-    for rank, b in enumerate(sorted(batches, key=rank_key), start=1):
+    ordered = sorted(batches, key=rank_key)
+    for rank, b in zip(competition_ranks([rank_key(b) for b in ordered]), ordered, strict=True):
         cells = [Cell(str(rank)), Cell(b.controller, "controller"), Cell(_statuses(b.table), "rollouts")]
         for key, _name, _unit, spec in LEAGUE_METRICS:
             s = spreads[b.controller][key]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import io
 import json
+import math
 import re
 import struct
 from html.parser import HTMLParser
@@ -189,6 +190,73 @@ def test_league_is_ranked_by_median_energy_gain(data, parsed):
             if e["backend"] == backend
         }
         assert list(rows) == sorted(medians, key=lambda c: -medians[c])
+
+
+def _constructed_comparison(energy_gains: dict[str, list[float]]) -> compare.CompareData:
+    """A comparison on one backend, made in memory: each controller's batch table holds its roll-outs'
+    energy gains (the ranking metric) and placeholder values for the other league columns."""
+    import pandas as pd
+
+    batches = []
+    for i, (controller, gains) in enumerate(energy_gains.items()):
+        table = pd.DataFrame(
+            {
+                "altitude_change_m": [-1.0] * len(gains),
+                "energy_change_m": gains,
+                "time_in_lift_s": [0.0] * len(gains),
+                "flight_status": ["flying"] * len(gains),
+            }
+        )
+        batches.append(
+            compare.BatchData(
+                id=f"B{i + 1}",
+                backend="pointmass",
+                controller=controller,
+                dir=Path("unused"),
+                rel_dir=f"batches/pointmass-{controller}",
+                table=table,
+                manifest={},
+                rollout_revisions={},
+                series=(),
+                table_name="batch.csv",
+            )
+        )
+    plan = {
+        "backends": [{"label": "pointmass", "airframe": "beeler_glider"}],
+        "controllers": list(energy_gains),
+    }
+    return compare.CompareData(Path("unused"), plan, tuple(batches), {}, {})
+
+
+def test_competition_ranks_share_a_rank_on_equal_keys():
+    assert compare.competition_ranks([]) == []
+    assert compare.competition_ranks([1.0, 2.0, 3.0]) == [1, 2, 3]
+    assert compare.competition_ranks([1.0, 1.0, 3.0]) == [1, 1, 3]
+    assert compare.competition_ranks([1.0, 2.0, 2.0, 2.0, 5.0]) == [1, 2, 2, 2, 5]
+    assert compare.competition_ranks([(False, -0.0), (False, 0.0), (True, 0.0), (True, 0.0)]) == [1, 1, 3, 3]
+
+
+def test_league_table_ranks_exact_ties_equal_and_skips_the_next_rank():
+    """Medians (over two roll-outs, the mean of the two): fixed_bank +0.8, straight +0.8 and qlearning
+    +0.8 from different roll-outs (0.6 and 1.0), climb_rule -2.0, and one batch without a finite median
+    last. Equal medians tie (1, 1, 1), the next is 4th; the order within a tie is the controllers'."""
+    data = _constructed_comparison(
+        {
+            "straight": [0.8, 0.8],
+            "climb_rule": [-2.0, -2.0],
+            "qlearning": [0.6, 1.0],
+            "fixed_bank": [0.5, 1.1],
+            "broken": [math.nan, math.nan],
+        }
+    )
+    medians = {b.controller: float(np.median(b.table["energy_change_m"])) for b in data.batches}
+    assert medians["straight"] == medians["qlearning"] == medians["fixed_bank"] == 0.8  # exact ties
+    table = compare._league_table(data, "pointmass")
+    ranks = {key: cells[0].text for key, cells in table.rows}
+    assert list(ranks) == ["straight", "qlearning", "fixed_bank", "climb_rule", "broken"]
+    assert ranks == {"straight": "1", "qlearning": "1", "fixed_bank": "1", "climb_rule": "4", "broken": "5"}
+    untied = compare._league_table(_constructed_comparison({"a": [1.0, 1.0], "b": [0.9, 0.9]}), "pointmass")
+    assert [cells[0].text for _, cells in untied.rows] == ["1", "2"]
 
 
 # -- normalised figures -------------------------------------------------------------------------------
