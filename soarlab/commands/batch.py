@@ -36,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="batch directory (default: runs/batch-<id>-<backend>-seed<seed>)",
     )
     parser.add_argument(
-        "--format", dest="fmt", choices=("parquet", "csv"), default="parquet", help="table format"
+        "--format", dest="fmt", choices=("parquet", "csv"), default="parquet", help="table format (parquet)"
     )
     parser.add_argument(
         "--keep-logs", action="store_true", help="keep each roll-out's trajectory and thermal logs"

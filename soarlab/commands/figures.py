@@ -22,7 +22,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "c_xi(t) for xi = 0.1, 0.5, 1 with its latency, growth, maturity and fade-off phases)."
         ),
     )
-    models.add_argument("--out", default="figures", metavar="DIR", help="output directory (figures)")
+    models.add_argument(
+        "--out", default="runs/figures", metavar="DIR", help="output directory (runs/figures)"
+    )
     models.add_argument("--dpi", type=float, default=150.0, help="resolution (150)")
     models.set_defaults(handler=handle_models)
 

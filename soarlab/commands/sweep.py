@@ -27,7 +27,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="table path (default: runs/sweep-<name>.parquet); checked before anything flies: an existing "
         "file is replaced only if it is the table of this same sweep",
     )
-    parser.add_argument("--executor", choices=("process", "dask"), default="process", help="(process)")
+    parser.add_argument(
+        "--executor",
+        choices=("process", "dask"),
+        default="process",
+        help="process (default): a pool of local processes; dask: a Dask cluster's workers (--scheduler)",
+    )
     parser.add_argument("--workers", type=int, default=None, metavar="N", help="processes (CPU count)")
     parser.add_argument(
         "--scheduler", default=None, metavar="tcp://HOST:8786", help="Dask scheduler (with --executor dask)"
