@@ -299,15 +299,8 @@ def run(
         )
     recorder = _Recorder(flight, out_dir)
     bar = _progress_bar(scenario, enabled=progress)
-    last = [0.0]
-
-    def advance(t_s: float) -> None:
-        t_s = min(t_s, bar.total)  # the last step may end a rounding past the duration
-        bar.update(t_s - last[0])
-        last[0] = t_s
-
     try:
-        outcome = fly(flight, recorder, on_progress=advance if bar is not None else None)
+        outcome = fly(flight, recorder, on_progress=_advance(bar))
     finally:
         tables = recorder.close()
         if bar is not None:
@@ -376,6 +369,20 @@ def write_figures(run_dir: Path, flight: Flight) -> list[Path]:
         theta = runs.read_table(run_dir, "theta")
         paths.append(figures.theta_history(theta, out / "theta.png", reading=reading, title=title))
     return paths
+
+
+def _advance(bar: Any) -> Callable[[float], None] | None:
+    """The ``on_progress`` that moves ``bar`` (if any) to the simulated time reached."""
+    if bar is None:
+        return None
+    reached = [0.0]
+
+    def advance(t_s: float) -> None:
+        t_s = min(t_s, bar.total)  # the last step may end a rounding past the duration
+        bar.update(t_s - reached[0])
+        reached[0] = t_s
+
+    return advance
 
 
 def _progress_bar(scenario: Scenario, *, enabled: bool) -> Any:

@@ -193,17 +193,8 @@ def run(
     decides them: ``figures`` or else the scenario's ``logging.figures``; a progress bar with
     ``progress``) and return the summary. Ctrl-C leaves readable logs and an incomplete manifest."""
     bar = sim._progress_bar(scenario, enabled=progress)
-    reached = [0.0]
-
-    def advance(t_s: float) -> None:
-        t_s = min(t_s, bar.total)  # the last step may end a rounding past the duration
-        bar.update(t_s - reached[0])
-        reached[0] = t_s
-
     try:
-        result = fly(
-            [scenario], out_dirs=[Path(out_dir)], parallel=False, on_progress=None if bar is None else advance
-        )[0]
+        result = fly([scenario], out_dirs=[Path(out_dir)], parallel=False, on_progress=sim._advance(bar))[0]
     finally:
         if bar is not None:
             bar.close()

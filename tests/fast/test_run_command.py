@@ -88,3 +88,23 @@ def test_ctrl_c_leaves_readable_logs_and_an_incomplete_manifest(lab, tmp_path):
     assert traj["t_s"].iloc[-1] == pytest.approx(2.0, abs=1e-9)
     assert not list(tmp_path.glob(".*.tmp"))
     assert not (tmp_path / runs.SUMMARY).exists()
+
+
+def test_the_progress_bar_stops_at_its_total():
+    """The last step of a 100 s flight ends at 100.00000000011 s (1e5 sums of 1 ms): the bar must not
+    be pushed past its total (tqdm warns and clamps), and no call means no bar at all."""
+    from soarlab import sim
+
+    class Bar:
+        total = 100.0
+        n = 0.0
+
+        def update(self, delta: float) -> None:
+            self.n += delta
+
+    bar = Bar()
+    advance = sim._advance(bar)
+    for t_s in (40.0, 99.0, 100.00000000011):
+        advance(t_s)
+    assert bar.n == 100.0
+    assert sim._advance(None) is None
