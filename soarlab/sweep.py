@@ -115,7 +115,7 @@ def load_sweep(path: str | Path) -> Sweep:
         message = format_validation_error(error, str(source))
         raise ScenarioError(message.replace(": invalid scenario", ": invalid sweep file", 1)) from None
     scenario_path = _resolve_scenario_path(source, spec.scenario)
-    base = apply_overrides(read_yaml(scenario_path), spec.overrides)
+    base = apply_overrides(read_yaml(scenario_path), spec.overrides, origin=f"{source}: overrides")
     keys = tuple(spec.grid)
     values = tuple(itertools.product(*(spec.grid[key] for key in keys)))
     cells = []

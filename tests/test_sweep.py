@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import re
 import textwrap
 from pathlib import Path
 
@@ -140,6 +141,15 @@ def test_bad_grid_key_fails_naming_it_before_flying(tmp_path, capsys):
         load_sweep(path)
     with pytest.raises(ScenarioError, match=r"grid: .*non-empty"):
         path.write_text(f"scenario: {STILL_AIR}\ngrid: {{{KEY}: []}}\nseeds: 1\n")
+        load_sweep(path)
+
+
+def test_a_bad_override_in_a_sweep_file_names_the_file_not_the_command_line(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text(f"scenario: {STILL_AIR}\ngrid: {{{KEY}: [0.9]}}\nseeds: 1\noverrides: [duration_s]\n")
+    with pytest.raises(
+        ScenarioError, match=re.escape(f"{path}: overrides: expected KEY.PATH=VALUE, got 'duration_s'")
+    ):
         load_sweep(path)
 
 

@@ -71,33 +71,36 @@ def format_validation_error(error: ValidationError, source: str) -> str:
     return "\n".join(lines)
 
 
-def parse_override(text: str) -> tuple[list[str], Any]:
+def parse_override(text: str, origin: str = "--set") -> tuple[list[str], Any]:
     """``controller.params.epsilon=0.05`` -> (["controller", "params", "epsilon"], 0.05).
 
-    The value is read as YAML, so numbers, booleans, lists and null work as in a file.
+    The value is read as YAML, so numbers, booleans, lists and null work as in a file. Errors name
+    ``origin``: where the override was written (the command line's ``--set``, a sweep file's key).
     """
     key, sep, raw = text.partition("=")
     path = key.strip().split(".")
     if not sep or not all(path):
-        raise ScenarioError(f"--set: expected KEY.PATH=VALUE, got {text!r}")
+        raise ScenarioError(f"{origin}: expected KEY.PATH=VALUE, got {text!r}")
     try:
         value = yaml.safe_load(raw) if raw.strip() else None
     except yaml.YAMLError as error:
-        raise ScenarioError(f"--set {key}: value {raw!r} is not valid YAML ({error})") from None
+        raise ScenarioError(f"{origin} {key}: value {raw!r} is not valid YAML ({error})") from None
     return path, value
 
 
-def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+def apply_overrides(
+    raw: Mapping[str, Any], overrides: Iterable[str], origin: str = "--set"
+) -> dict[str, Any]:
     """A copy of ``raw`` with each ``KEY.PATH=VALUE`` set, creating intermediate mappings."""
     result = copy.deepcopy(dict(raw))
     for text in overrides:
-        path, value = parse_override(text)
+        path, value = parse_override(text, origin)
         node = result
         for depth, part in enumerate(path[:-1]):
             child = node.setdefault(part, {})
             if not isinstance(child, dict):
                 where = ".".join(path[: depth + 1])
-                raise ScenarioError(f"--set {'.'.join(path)}: {where} is {child!r}, not a mapping of keys")
+                raise ScenarioError(f"{origin} {'.'.join(path)}: {where} is {child!r}, not a mapping of keys")
             node = child
         node[path[-1]] = value
     return result
