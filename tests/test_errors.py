@@ -44,3 +44,21 @@ def test_a_boolean_aircraft_option_is_an_error_not_one(capsys):
     code = main(["validate", str(scenario), "--set", "aircraft.options.rho_kgpm3=true"])
     assert code == 2
     assert "rho_kgpm3: expected a finite number, got True (a boolean)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["batch", "S", "--rollouts", "0"], "argument --rollouts: expected a positive integer, got 0"),
+        (["batch", "S", "--workers", "two"], "argument --workers: expected a positive integer, got 'two'"),
+        (["compare", "S", "--rollouts", "-3"], "argument --rollouts: expected a positive integer, got -3"),
+        (["convergence", "--workers", "0"], "argument --workers: expected a positive integer, got 0"),
+        (["sweep", "S", "--max-retries", "-1"], "argument --max-retries: expected an integer >= 0, got -1"),
+    ],
+)
+def test_counts_on_the_command_line_are_checked_by_option_name(args, message, capsys):
+    """Before any file is read: the message names the option the user typed, not a parameter inside."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(args)
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.rstrip().endswith(message)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from soarlab.commands._common import add_scenario_arguments, load_from_args
+from soarlab.commands._common import add_scenario_arguments, load_from_args, positive_int
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -25,9 +25,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     add_scenario_arguments(parser)
-    parser.add_argument("--rollouts", type=int, default=50, metavar="N", help="number of roll-outs (50)")
     parser.add_argument(
-        "--workers", type=int, default=None, metavar="N", help="worker processes (default: CPU count)"
+        "--rollouts", type=positive_int, default=50, metavar="N", help="number of roll-outs (50)"
+    )
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: CPU count)",
     )
     parser.add_argument(
         "--out",

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from soarlab.commands._common import positive_int
+
 DESCRIPTION = """\
 Fly a scenario with every controller of --controllers on every backend of --backends, as batches of
 --rollouts seeded roll-outs (soarlab batch: parallel and resumable; roll-out i has the same seed in
@@ -48,9 +50,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="A,B,...",
         help="controllers to compare (default: %(default)s)",
     )
-    parser.add_argument("--rollouts", type=int, default=10, metavar="N", help="roll-outs per batch (10)")
     parser.add_argument(
-        "--workers", type=int, default=None, metavar="N", help="worker processes (default: CPU count)"
+        "--rollouts", type=positive_int, default=10, metavar="N", help="roll-outs per batch (10)"
+    )
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: CPU count)",
     )
     parser.add_argument(
         "--out", default=None, metavar="DIR", help="output directory (default: runs/compare-<scenario id>)"

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from soarlab.commands._common import non_negative_int, positive_int
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -33,12 +35,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="process",
         help="process (default): a pool of local processes; dask: a Dask cluster's workers (--scheduler)",
     )
-    parser.add_argument("--workers", type=int, default=None, metavar="N", help="processes (CPU count)")
+    parser.add_argument(
+        "--workers", type=positive_int, default=None, metavar="N", help="processes (CPU count)"
+    )
     parser.add_argument(
         "--scheduler", default=None, metavar="tcp://HOST:8786", help="Dask scheduler (with --executor dask)"
     )
     parser.add_argument(
-        "--max-retries", type=int, default=2, metavar="N", help="retries per roll-out whose worker died (2)"
+        "--max-retries",
+        type=non_negative_int,
+        default=2,
+        metavar="N",
+        help="retries per roll-out whose worker died (2)",
     )
     parser.add_argument(
         "--keep-logs",
