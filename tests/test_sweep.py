@@ -113,14 +113,18 @@ def dying_rollout_fn(directory: Path, monkeypatch):
     return importlib.import_module("sweep_dying").dies_once
 
 
+def assert_same_but_retries(table, reference) -> None:
+    """Every column of the one-worker table but ``retries``, value for value (NaN equal to NaN)."""
+    for column in reference.columns.drop("retries"):
+        assert all(same(a, b) for a, b in zip(table[column], reference[column], strict=True)), column
+
+
 def test_dead_worker_costs_only_its_rollout(sweep, one_worker_bytes, tmp_path, monkeypatch):
     fn = dying_rollout_fn(tmp_path / "helper", monkeypatch)
     table = run_sweep(sweep, workers=1, rollout_fn=fn, max_retries=2).to_pandas()
     assert (tmp_path / "helper" / "died").exists()
     assert table["retries"].tolist() == [0, 0, 0, 1]  # cell 1 roll-out 1 died once
-    reference = read(one_worker_bytes, tmp_path)
-    for column in reference.columns.drop("retries"):
-        assert all(same(a, b) for a, b in zip(table[column], reference[column], strict=True)), column
+    assert_same_but_retries(table, read(one_worker_bytes, tmp_path))
 
     (tmp_path / "helper" / "died").unlink()
     with pytest.raises(SoarlabError, match="cell 1 roll-out 1: failed after 0 retries"):
@@ -168,9 +172,7 @@ def test_dask_lost_worker_is_resubmitted(sweep, one_worker_bytes, tmp_path, monk
     assert (tmp_path / "helper" / "died").exists()
     # Tasks queued on the same worker may be lost with it; the one that killed it was retried once.
     assert table["retries"].tolist()[3] == 1
-    reference = read(one_worker_bytes, tmp_path)
-    for column in reference.columns.drop("retries"):
-        assert all(same(a, b) for a, b in zip(table[column], reference[column], strict=True)), column
+    assert_same_but_retries(table, read(one_worker_bytes, tmp_path))
 
 
 def test_dask_scheduler_reruns_are_counted(sweep, one_worker_bytes, tmp_path, monkeypatch):
@@ -186,6 +188,4 @@ def test_dask_scheduler_reruns_are_counted(sweep, one_worker_bytes, tmp_path, mo
         table = run_sweep(sweep, executor="dask", scheduler=client, rollout_fn=fn).to_pandas()
     assert (tmp_path / "helper" / "died").exists()
     assert table["retries"].tolist()[3] == 1
-    reference = read(one_worker_bytes, tmp_path)
-    for column in reference.columns.drop("retries"):
-        assert all(same(a, b) for a, b in zip(table[column], reference[column], strict=True)), column
+    assert_same_but_retries(table, read(one_worker_bytes, tmp_path))

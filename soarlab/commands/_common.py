@@ -5,26 +5,37 @@ from __future__ import annotations
 import argparse
 
 
-def positive_int(text: str) -> int:
-    """argparse ``type`` for counts (``--rollouts``, ``--workers``): argparse names the option."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
+def _int_at_least(minimum: int, expected: str):
+    """An argparse ``type`` for counts: argparse prefixes the option's name to the message."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {value}")
+        return value
+
+    return parse
 
 
-def non_negative_int(text: str) -> int:
-    """argparse ``type`` for ``--max-retries``."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
+positive_int = _int_at_least(1, "a positive integer")
+non_negative_int = _int_at_least(0, "an integer >= 0")
+
+
+def add_rollout_arguments(parser: argparse.ArgumentParser, default: int, per: str) -> None:
+    """``--rollouts`` (``per``: what each count is of) and ``--workers``, as the batch commands take them."""
+    parser.add_argument(
+        "--rollouts", type=positive_int, default=default, metavar="N", help=f"roll-outs {per} ({default})"
+    )
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: CPU count)",
+    )
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from soarlab.commands._common import add_scenario_arguments, load_from_args, positive_int
+from soarlab.commands._common import add_rollout_arguments, add_scenario_arguments, load_from_args
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -25,16 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     add_scenario_arguments(parser)
-    parser.add_argument(
-        "--rollouts", type=positive_int, default=50, metavar="N", help="number of roll-outs (50)"
-    )
-    parser.add_argument(
-        "--workers",
-        type=positive_int,
-        default=None,
-        metavar="N",
-        help="worker processes (default: CPU count)",
-    )
+    add_rollout_arguments(parser, 50, "in the batch")
     parser.add_argument(
         "--out",
         default=None,

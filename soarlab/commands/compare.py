@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from soarlab.commands._common import positive_int
+from soarlab.commands._common import add_rollout_arguments
 
 DESCRIPTION = """\
 Fly a scenario with every controller of --controllers on every backend of --backends, as batches of
@@ -50,16 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="A,B,...",
         help="controllers to compare (default: %(default)s)",
     )
-    parser.add_argument(
-        "--rollouts", type=positive_int, default=10, metavar="N", help="roll-outs per batch (10)"
-    )
-    parser.add_argument(
-        "--workers",
-        type=positive_int,
-        default=None,
-        metavar="N",
-        help="worker processes (default: CPU count)",
-    )
+    add_rollout_arguments(parser, 10, "per batch")
     parser.add_argument(
         "--out", default=None, metavar="DIR", help="output directory (default: runs/compare-<scenario id>)"
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from soarlab.commands._common import positive_int
+from soarlab.commands._common import add_rollout_arguments
 from soarlab.convergence import DEFAULT_FRACTION, DEFAULT_TAIL_S
 
 PAPER_CHAIN = "still_air,thermal_birth,thermal_death"
@@ -32,12 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="A,B,...",
         help=f"comma-separated scenario names (in scenarios/) or files, in chain order ({PAPER_CHAIN})",
     )
-    parser.add_argument(
-        "--rollouts", type=positive_int, default=50, metavar="N", help="roll-outs per scenario (50)"
-    )
-    parser.add_argument(
-        "--workers", type=positive_int, default=None, metavar="N", help="worker processes (CPU count)"
-    )
+    add_rollout_arguments(parser, 50, "per scenario")
     parser.add_argument(
         "--out", default="runs/convergence", metavar="DIR", help="output directory (runs/convergence)"
     )

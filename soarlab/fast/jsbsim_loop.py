@@ -62,7 +62,7 @@ N_SURFACES = N_WIND + 3
 N_SEA_LEVEL_PRESSURE = N_SURFACES + 3
 N_GROUND_REACTIONS = N_SEA_LEVEL_PRESSURE + 1
 N_CONTACTS = N_GROUND_REACTIONS + 1
-# What ``_after_run`` asks of the Python loop next.
+# What ``after_run`` and ``step`` ask of the Python loop next.
 GO_ON, CHUNK_DONE, FLIGHT_DONE = range(3)
 _LAYOUT_STATUS = np.array([FLYING, NON_FINITE, GROUND_CONTACT, ZERO_SPEED, STALL, LOSS_OF_CONTROL])
 """The fast engine's status code of each ``jsbsim_kernels`` status code."""
