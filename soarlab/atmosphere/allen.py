@@ -19,8 +19,36 @@ from typing import Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from soarlab.atmosphere.arrays import (
+    finite_array,
+    first_bad,
+    flat_broadcast,
+    non_negative_array,
+    positive_array,
+)
+from soarlab.atmosphere.lanes import (
+    A_C,
+    A_INV_ZI,
+    A_LIFE,
+    A_PRESENT,
+    A_R,
+    A_R2BAR,
+    A_SWD,
+    A_WBAR,
+    A_WSTAR,
+    A_X,
+    A_Y,
+    A_ZI,
+    H_COVER,
+    H_FLAG,
+    H_NEAR,
+    H_NUMER,
+    H_R2BAR,
+    H_SWD,
+    H_WBAR,
+)
 from soarlab.errors import ParameterError
-from soarlab.numerics import cube_root, kernel
+from soarlab.numerics import DBL_MIN, cbrt_below_one, cube_root, distance_m, kernel
 
 CEILING_H: Final = 0.9
 """Above ``z = 0.9 zi`` the paper sets every velocity to zero."""
@@ -131,6 +159,108 @@ def environment_sink(numerator: float, covered_m2: float, area_m2: float) -> flo
     return we if we < 0.0 else 0.0
 
 
+_FAR: Final = 4.0 * (1.0 + 1e-6)
+"""``(r / r2)^2`` beyond which ``x = r / r2 >= 2`` holds after rounding (with a margin of 1e-6)."""
+
+
+@kernel(inline=True)
+def _sink_terms(c, w_bar, r2bar, swd, disc, dx, dy, alive) -> tuple[float, bool]:
+    """A lane's term of the sink's numerator (0 unless ``alive``) and whether the point may lie within
+    2 r2 of it (beyond that for certain, its contribution is exactly 0)."""
+    numerator = c * w_bar * (1.0 - swd) * disc
+    r2 = r2bar if r2bar > R2_FLOOR_M else R2_FLOOR_M
+    near = alive & (not dx * dx + dy * dy > _FAR * r2 * r2)
+    return (numerator if alive else 0.0), near
+
+
+@kernel(inline=True)
+def _all_lanes(acting: NDArray, n: int, x: float, y: float, z: float) -> int:
+    """Every lane at the point, branch-free so that the compiler runs the lanes side by side in vector
+    registers: ``height_terms`` with the cube root ``cbrt_below_one`` (no branch), ``pi r2bar^2`` (the
+    lane's term of the covered area, 0 where it does not act), its term of the sink's numerator and
+    whether the point is near it. Returns how many lanes must be redone one by one.
+
+    ``H_FLAG`` is 0 where the lane does not act (absent, or the height is outside (0, 0.9]), 1 where
+    the values stand, 3 where the height is subnormal, outside ``cbrt_below_one``'s range (redone with
+    ``cube_root``).
+    """
+    redo = 0
+    for i in range(n):
+        h = z * acting[A_INV_ZI, i]
+        w_bar, r2bar, swd = height_terms_from_cbrt(h, cbrt_below_one(h), acting[A_WSTAR, i], acting[A_ZI, i])
+        disc = math.pi * (r2bar * r2bar)
+        acts = (acting[A_PRESENT, i] != 0.0) & (0.0 < h) & (h <= CEILING_H)
+        normal = h >= DBL_MIN
+        c = acting[A_LIFE, i]
+        numerator, near = _sink_terms(
+            c, w_bar, r2bar, swd, disc, x - acting[A_X, i], y - acting[A_Y, i], acts & (c > 0.0)
+        )
+        acting[H_WBAR, i] = w_bar
+        acting[H_R2BAR, i] = r2bar
+        acting[H_SWD, i] = swd
+        acting[H_COVER, i] = disc if acts else 0.0
+        acting[H_NUMER, i] = numerator
+        acting[H_NEAR, i] = 1.0 if near else 0.0
+        acting[H_FLAG, i] = (1.0 if normal else 3.0) if acts else 0.0
+        redo += acts & (not normal)
+    return redo
+
+
+@kernel(inline=True)
+def _redo_lane(acting: NDArray, lane: int, x: float, y: float, z: float) -> None:
+    """``_all_lanes`` for one lane with ``height_terms`` itself (a subnormal height)."""
+    h = z * acting[A_INV_ZI, lane]
+    w_bar, r2bar, swd = height_terms(h, acting[A_WSTAR, lane], acting[A_ZI, lane])
+    disc = math.pi * (r2bar * r2bar)
+    c = acting[A_LIFE, lane]
+    numerator, near = _sink_terms(
+        c, w_bar, r2bar, swd, disc, x - acting[A_X, lane], y - acting[A_Y, lane], c > 0.0
+    )
+    acting[H_WBAR, lane] = w_bar
+    acting[H_R2BAR, lane] = r2bar
+    acting[H_SWD, lane] = swd
+    acting[H_COVER, lane] = disc
+    acting[H_NUMER, lane] = numerator
+    acting[H_NEAR, lane] = 1.0 if near else 0.0
+
+
+@kernel(inline=True)
+def lanes_vertical(acting: NDArray, n: int, x: float, y: float, z: float, area_m2: float) -> float:
+    """The blend of MODELS.md §1 at a point, ``we + sum_k c_k w2_k (1 - we / w_peak_k)``, over the ``n``
+    lanes of ``acting`` (``soarlab.atmosphere.lanes``: filled by ``refresh_lanes`` and ``life_all``).
+
+    A lane acts below its ceiling (``0 < h <= 0.9``): it covers its ``pi r2bar^2`` of the sink's area
+    (eq. 21) while present, latent or alive, and adds to the sink's numerator and to the sum only while
+    alive (``c > 0``). The covered area and the numerator add their terms in lane order; a lane that
+    does not act adds 0.0, which leaves those sums (never -0.0: every term is >= 0) unchanged.
+    """
+    if _all_lanes(acting, n, x, y, z):
+        for lane in range(n):
+            if acting[H_FLAG, lane] > 1.0:
+                _redo_lane(acting, lane, x, y, z)
+    numerator = 0.0
+    covered = 0.0
+    for lane in range(n):
+        covered += acting[H_COVER, lane]
+        numerator += acting[H_NUMER, lane]
+    n_acting = 0
+    for lane in range(n):
+        if acting[H_NEAR, lane] != 0.0:
+            acting[A_C, n_acting] = acting[A_LIFE, lane]
+            acting[A_R, n_acting] = distance_m(x - acting[A_X, lane], y - acting[A_Y, lane])
+            acting[A_WBAR, n_acting] = acting[H_WBAR, lane]
+            acting[A_R2BAR, n_acting] = acting[H_R2BAR, lane]
+            acting[A_SWD, n_acting] = acting[H_SWD, lane]
+            n_acting += 1
+    we = environment_sink(numerator, covered, area_m2)
+    total = 0.0
+    for i in range(n_acting):
+        total += acting[A_C, i] * contribution(
+            acting[A_R, i], acting[A_WBAR, i], acting[A_R2BAR, i], acting[A_SWD, i], we
+        )
+    return we + total
+
+
 @kernel
 def _profile_many(r: NDArray, h: NDArray, w_star: NDArray, zi: NDArray, out: NDArray) -> None:
     """``thermal_profile``'s seven fields (rows of ``out``) at flat, equally long arrays."""
@@ -175,12 +305,6 @@ def sink_at_heights(
     return largest
 
 
-def _flat(*arrays: ArrayLike) -> tuple[tuple[int, ...], list[NDArray[np.float64]]]:
-    """The broadcast shape and each argument broadcast to it, flattened and contiguous."""
-    broadcast = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
-    return broadcast[0].shape, [np.ascontiguousarray(a).ravel() for a in broadcast]
-
-
 # --- the public, vectorised functions ---------------------------------------------------------------
 
 
@@ -209,9 +333,11 @@ def thermal_profile(r_m: ArrayLike, z_m: ArrayLike, w_star_mps: ArrayLike, zi_m:
     ``w2`` is zero beyond ``2 r2`` and above ``0.9 zi``; the other fields are the bare formulas. All
     fields have the broadcast shape of the arguments.
     """
-    zi = _positive("zi_m", zi_m)
+    zi = positive_array("zi_m", zi_m)
     h = _height_ratio(z_m, zi)
-    shape, (r, h, w_star, zi) = _flat(_non_negative("r_m", r_m), h, _positive("w_star_mps", w_star_mps), zi)
+    shape, (r, h, w_star, zi) = flat_broadcast(
+        non_negative_array("r_m", r_m), h, positive_array("w_star_mps", w_star_mps), zi
+    )
     out = np.empty((7, r.size))
     _profile_many(r, h, w_star, zi, out)
     return ThermalProfile(*(row.reshape(shape) for row in out))
@@ -234,9 +360,9 @@ def outer_radius_m(z_m: ArrayLike, zi_m: ArrayLike, *, floor: bool = True) -> ND
 
     The environment sink (eq. 21) uses it without the floor (``r2bar``).
     """
-    zi = _positive("zi_m", zi_m)
+    zi = positive_array("zi_m", zi_m)
     h = _height_ratio(z_m, zi)
-    shape, (h, zi) = _flat(h, zi)
+    shape, (h, zi) = flat_broadcast(h, zi)
     r2bar = np.array([height_terms(hi, 1.0, zii)[1] for hi, zii in zip(h.tolist(), zi.tolist(), strict=True)])
     r2bar = r2bar.reshape(shape)
     return np.maximum(R2_FLOOR_M, r2bar) if floor else r2bar
@@ -248,33 +374,33 @@ def max_mean_radius_m(zi_m: ArrayLike) -> NDArray[np.float64]:
     ``d/dh [h^(1/3) (1 - h/4)] = h^(-2/3) (1 - h) / 3 > 0`` for ``0 < h < 1``, so ``r2bar`` grows over
     the whole modelled range ``(0, 0.9]`` and peaks at its top.
     """
-    zi = _positive("zi_m", zi_m)
+    zi = positive_array("zi_m", zi_m)
     return outer_radius_m(CEILING_H * zi, zi, floor=False)
 
 
 def core_ratio(r2_m: ArrayLike) -> NDArray[np.float64]:
     """``r1/r2 = 0.0011 r2 + 0.14`` for ``r2 < 600 m``, else 0.8, Allen (2006) eq. 13."""
-    r2 = _positive("r2_m", r2_m)
+    r2 = positive_array("r2_m", r2_m)
     return np.vectorize(core_ratio_of, otypes=[float])(r2)
 
 
 def shape_row(ratio: ArrayLike) -> NDArray[np.intp]:
     """Index of the shape-table row nearest to ``r1/r2``: the first row ``i`` with
     ``ratio < (R[i] + R[i+1]) / 2``, else the last (MODELS.md §1)."""
-    return np.vectorize(shape_row_of, otypes=[np.intp])(_finite("ratio", ratio))
+    return np.vectorize(shape_row_of, otypes=[np.intp])(finite_array("ratio", ratio))
 
 
 def bell_shape(x: ArrayLike, ratio: ArrayLike) -> NDArray[np.float64]:
     """``ws = max(0, 1/(1 + (k1 |x + k3|)^k2) + k4 x)`` with ``x = r/r2``, Allen (2006) eq. 16,
     coefficients from the row nearest ``ratio`` = r1/r2."""
-    return np.vectorize(bell, otypes=[float])(_non_negative("x", x), _finite("ratio", ratio))
+    return np.vectorize(bell, otypes=[float])(non_negative_array("x", x), finite_array("ratio", ratio))
 
 
 def peak_updraft_mps(w_bar_mps: ArrayLike, r1_m: ArrayLike, r2_m: ArrayLike) -> NDArray[np.float64]:
     """``w_peak = 3 w_bar (r2^3 - r2^2 r1) / (r2^3 - r1^3)``, Allen (2006) eq. 15."""
-    r2 = _positive("r2_m", r2_m)
-    q = _non_negative("r1_m", r1_m) / r2
-    return _finite("w_bar_mps", w_bar_mps) / np.vectorize(bar_over_peak, otypes=[float])(q)
+    r2 = positive_array("r2_m", r2_m)
+    q = non_negative_array("r1_m", r1_m) / r2
+    return finite_array("w_bar_mps", w_bar_mps) / np.vectorize(bar_over_peak, otypes=[float])(q)
 
 
 def downdraft_weight(z_m: ArrayLike, zi_m: ArrayLike) -> NDArray[np.float64]:
@@ -293,19 +419,19 @@ def environment_sink_mps(
     any shape, and so has the result. A thermal above its ceiling (``z > 0.9 zi_k``) is not there: it
     counts in neither sum. Raises ParameterError if the thermals' area reaches ``A``.
     """
-    zi = np.atleast_1d(_positive("zi_m", zi_m))
-    w_star = np.atleast_1d(_positive("w_star_mps", w_star_mps))
-    life = np.atleast_1d(_finite("c", c))
+    zi = np.atleast_1d(positive_array("zi_m", zi_m))
+    w_star = np.atleast_1d(positive_array("w_star_mps", w_star_mps))
+    life = np.atleast_1d(finite_array("c", c))
     bad = (life < 0.0) | (life > 1.0)
     if np.any(bad):
-        raise ParameterError(f"c: life coefficients must be in [0, 1], got {_first_bad(life, bad)!r}")
-    area = float(_positive("area_m2", area_m2))
+        raise ParameterError(f"c: life coefficients must be in [0, 1], got {first_bad(life, bad)!r}")
+    area = float(positive_array("area_m2", area_m2))
     w_star, zi, life = np.broadcast_arrays(w_star, zi, life)
     if w_star.ndim != 1:
         raise ParameterError(
             f"w_star_mps, zi_m, c: expected 1-D arrays over thermals, got shape {w_star.shape}"
         )
-    z = _finite("z_m", z_m)
+    z = finite_array("z_m", z_m)
     h = np.ascontiguousarray(np.maximum(z.reshape(-1, 1) / zi, 0.0))
     out = np.empty(h.shape[0])
     covered = sink_at_heights(h, np.ascontiguousarray(w_star), np.ascontiguousarray(zi),
@@ -321,37 +447,6 @@ def environment_sink_mps(
 # --- input checks ----------------------------------------------------------------------------------
 
 
-def _first_bad(values: NDArray, bad: NDArray) -> float:
-    return float(values[bad].flat[0]) if np.ndim(values) else float(values)
-
-
-def _finite(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name}: expected finite numbers, got {value!r}") from None
-    bad = ~np.isfinite(array)
-    if np.any(bad):
-        raise ParameterError(f"{name}: expected finite numbers, got {_first_bad(array, bad)!r}")
-    return array
-
-
-def _positive(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    array = _finite(name, value)
-    bad = array <= 0.0
-    if np.any(bad):
-        raise ParameterError(f"{name}: must be > 0, got {_first_bad(array, bad)!r}")
-    return array
-
-
-def _non_negative(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    array = _finite(name, value)
-    bad = array < 0.0
-    if np.any(bad):
-        raise ParameterError(f"{name}: must be >= 0, got {_first_bad(array, bad)!r}")
-    return array
-
-
 def _height_ratio(z_m: ArrayLike, zi: NDArray) -> NDArray[np.float64]:
     """``h = z / zi``, with heights below ground taken as the ground."""
-    return np.maximum(_finite("z_m", z_m) / zi, 0.0)
+    return np.maximum(finite_array("z_m", z_m) / zi, 0.0)

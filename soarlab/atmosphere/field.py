@@ -54,18 +54,12 @@ from typing import TYPE_CHECKING, Any, Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from soarlab.atmosphere.allen import (
-    CEILING_H,
-    R2_FLOOR_M,
-    contribution,
-    environment_sink,
-    height_terms,
-    max_mean_radius_m,
-    sink_at_heights,
-)
-from soarlab.atmosphere.lifecycle import life_constants, life_many, point_life
+from soarlab.atmosphere.allen import max_mean_radius_m
+from soarlab.atmosphere.lanes import HALF_LIFE, N_ACTING, RATE, TMID, D, lane_rows, life_all, refresh_lanes
+from soarlab.atmosphere.lifecycle import life_many
+from soarlab.atmosphere.registry import ThermalModel, thermal_model, vertical_lanes
 from soarlab.errors import ParameterError, check_finite, check_non_negative, check_positive, check_range
-from soarlab.numerics import distance_m, kernel
+from soarlab.numerics import kernel
 from soarlab.seeding import seed_sequence
 
 if TYPE_CHECKING:
@@ -187,12 +181,11 @@ class ThermalSnapshot:
 
 
 class _Window:
-    """The thermals present over ``[t_lo, t_hi)`` and their constants as arrays (see module docstring)."""
+    """The thermals present over ``[t_lo, t_hi)`` as lanes (``soarlab.atmosphere.lanes``), one
+    generation each, and their constants as arrays for batch queries (see module docstring)."""
 
-    __slots__ = (
-        "d", "half_life", "ids", "inv_zi", "n", "rate", "slots", "t_hi", "t_lo", "t_mid", "table", "thermals",
-        "vx", "vy", "w_star", "xa", "ya", "zi",
-    )  # fmt: skip
+    __slots__ = ("gen", "ids", "inv_zi", "lanes", "n", "slots", "t_hi", "t_lo", "thermals", "vx", "vy",
+                 "w_star", "xa", "ya", "zi")  # fmt: skip
 
     def __init__(self, t_lo: float, t_hi: float, thermals: list[Thermal], ids: list[int], slots: list[int]):
         self.t_lo, self.t_hi = t_lo, t_hi
@@ -200,27 +193,24 @@ class _Window:
         self.n = len(thermals)
         self.ids = np.array(ids, dtype=np.int64)
         self.slots = np.array(slots, dtype=np.int64)
-
-        def column(name: str) -> NDArray[np.float64]:
-            return np.array([getattr(th, name) for th in thermals], dtype=float)
-
-        self.vx, self.vy = column("vx_mps"), column("vy_mps")
-        t_birth = column("t_birth_s")
-        self.xa = column("x0_m") - self.vx * t_birth
-        self.ya = column("y0_m") - self.vy * t_birth
-        self.w_star, self.zi = column("w_star_mps"), column("zi_m")
-        self.inv_zi = 1.0 / self.zi
-        t_life = column("t_life_s")
-        self.t_mid = t_birth + column("t_off_s") + 0.5 * t_life
-        self.half_life, self.d, self.rate = life_constants(t_life, column("xi"))
-        columns = (self.xa, self.ya, self.vx, self.vy, self.w_star, self.zi, self.inv_zi, self.t_mid)
-        self.table = np.ascontiguousarray(
-            np.stack([*columns, self.half_life, self.d, self.rate], axis=-1).reshape(self.n, 11)
+        rows = lane_rows(thermals)
+        self.lanes = np.ascontiguousarray(rows.reshape(self.n, 1, rows.shape[1]))
+        self.gen = np.zeros(self.n, dtype=np.int64)
+        self.xa, self.ya, self.vx, self.vy, self.w_star, self.zi, self.inv_zi = (
+            rows[:, k].copy() for k in range(7)
         )
 
     def life(self, t: float) -> NDArray[np.float64]:
         out = np.empty(self.n)
-        life_many(np.full(self.n, t), self.t_mid, self.half_life, self.d, self.rate, out)
+        rows = self.lanes[:, 0]
+        life_many(
+            np.full(self.n, t),
+            np.ascontiguousarray(rows[:, TMID]),
+            np.ascontiguousarray(rows[:, HALF_LIFE]),
+            np.ascontiguousarray(rows[:, D]),
+            np.ascontiguousarray(rows[:, RATE]),
+            out,
+        )
         return out
 
 
@@ -245,6 +235,8 @@ class ThermalField:
         noise_std_vertical_mps: float = 0.0,
         noise_dt_s: float = 0.001,
         ambient_wind_mps: Sequence[float] = (0.0, 0.0, 0.0),
+        model: str = "allen",
+        model_options: dict[str, Any] | None = None,
     ) -> None:
         if isinstance(n_thermals, bool) or not isinstance(n_thermals, int | np.integer) or n_thermals < 0:
             raise ParameterError(f"n_thermals: expected an integer >= 0, got {n_thermals!r}")
@@ -271,7 +263,11 @@ class ThermalField:
             check_finite(f"ambient_wind_mps[{i}]", value) for i, value in enumerate(ambient_wind_mps)
         )
         self._ambient = np.array(self.ambient_wind_mps)
-        self._check_fits_in_arena()
+        self.model: ThermalModel = thermal_model(model)
+        self.model_options = self.model.build_options(dict(model_options or {}))
+        self.model_option_values = self.model.option_values(self.model_options)
+        if self.model.mass_balance:
+            self._check_fits_in_arena()
 
         self._thermal_seed = thermal_seed
         self._noise_seed = noise_seed
@@ -324,6 +320,7 @@ class ThermalField:
             for s in thermals.scripted
         )
         wind = config.wind_mps
+        model = config.model
         return cls(
             thermals.count,
             thermal_seed=thermal_seed,
@@ -335,10 +332,12 @@ class ThermalField:
             noise_std_vertical_mps=config.noise.vertical_std_mps,
             noise_dt_s=config.noise.dt_s,
             ambient_wind_mps=(wind.north_mps, wind.east_mps, wind.up_mps),
+            model=model.type,
+            model_options=model.options,
         )
 
     def _check_fits_in_arena(self) -> None:
-        """The sink's denominator ``A - sum pi r2bar^2`` must stay positive at every height and time.
+        """Allen's sink denominator ``A - sum pi r2bar^2`` must stay positive at every height and time.
 
         ``r2bar`` is largest at ``h = 0.9`` (see ``max_mean_radius_m``), so the worst case is every
         random slot at the top of ``ranges.zi_m`` plus the most scripted thermals present at once.
@@ -435,11 +434,7 @@ class ThermalField:
         if z_m is None:
             r2 = np.full(window.n, np.nan)
         else:
-            h = max(check_finite("z_m", z_m), 0.0) * window.inv_zi
-            r2bar = np.array(
-                [height_terms(hk, 1.0, zi)[1] for hk, zi in zip(h.tolist(), window.zi.tolist(), strict=True)]
-            )
-            r2 = np.maximum(R2_FLOOR_M, r2bar) * (h <= CEILING_H)
+            r2 = self.model.outer_radius_m(window.zi, check_finite("z_m", z_m), self.model_options)
         return ThermalSnapshot(
             t_s=t,
             thermal_id=window.ids.copy(),
@@ -515,9 +510,10 @@ class ThermalField:
         if window.n == 0:
             return np.zeros(z.shape)
         h = np.ascontiguousarray(np.maximum(z.reshape(-1, 1) * window.inv_zi, 0.0))
-        out = np.empty(h.shape[0])
-        sink_at_heights(h, window.w_star, window.zi, window.life(t), self.area_m2, out)
-        return out.reshape(z.shape)
+        sink = self.model.environment_sink_mps(
+            h, window.w_star, window.zi, window.life(t), self.area_m2, self.model_options
+        )
+        return sink.reshape(z.shape)
 
     def noise_mps(self, t_s: float) -> NDArray[np.float64]:
         """The noise (north, east, up) added at ``t_s`` (constant over each ``noise_dt_s`` interval)."""
@@ -537,62 +533,49 @@ class ThermalField:
         return values[row]
 
     def _vertical(self, points: NDArray[np.float64], t: float) -> NDArray[np.float64]:
-        """Thermals and sink, the blend of MODELS.md §1, at points of shape (M, 3)."""
+        """Thermals and sink, the model's blend, at points of shape (M, 3)."""
         window = self._window_at(t)
         if window.n == 0:
             return np.zeros(len(points))
         out = np.empty(len(points))
-        window_vertical_many(window.table, np.ascontiguousarray(points), t, self.area_m2, out)
+        window_vertical_many(
+            window.lanes, window.gen, np.ascontiguousarray(points), t, self.area_m2, self.model.code,
+            self.model_option_values, out,
+        )  # fmt: skip
         return out
 
     def _point_vertical(self, window: _Window, x: float, y: float, z: float, t: float) -> float:
         """:meth:`_vertical` at one point (the loop's case), by the kernel ``window_vertical``."""
-        return window_vertical(window.table, x, y, z, t, self.area_m2)
+        return window_vertical(
+            window.lanes, window.gen, x, y, z, t, self.area_m2, self.model.code, self.model_option_values
+        )
 
 
 @kernel
 def window_vertical(
-    table: NDArray[np.float64], x: float, y: float, z: float, t: float, area_m2: float
-) -> float:
-    """The blend of MODELS.md §1 at one point over the thermals of a window's ``table`` (one row each:
-    ``xa, ya, vx, vy, w_star, zi, 1/zi, t_mid, half_life, D, rate``): a thermal acts below its ceiling
-    (``0 < h <= 0.9``); it covers its ``pi r2bar^2`` of the sink's area while latent or alive, and
-    adds to the sink's numerator and to the sum only while alive (``c > 0``)."""
-    numerator = 0.0
-    covered = 0.0
-    n = table.shape[0]
-    acting = np.empty((n, 5))
-    n_acting = 0
-    for k in range(n):
-        h = z * table[k, 6]
-        if not (0.0 < h <= CEILING_H):
-            continue
-        w_bar, r2bar, swd = height_terms(h, table[k, 4], table[k, 5])
-        disc = math.pi * (r2bar * r2bar)
-        covered += disc
-        c = point_life(t, table[k, 7], table[k, 8], table[k, 9], table[k, 10])
-        if c > 0.0:
-            numerator += c * w_bar * (1.0 - swd) * disc
-            acting[n_acting, 0] = c
-            acting[n_acting, 1] = distance_m(
-                x - (table[k, 0] + table[k, 2] * t), y - (table[k, 1] + table[k, 3] * t)
-            )
-            acting[n_acting, 2] = w_bar
-            acting[n_acting, 3] = r2bar
-            acting[n_acting, 4] = swd
-            n_acting += 1
-    we = environment_sink(numerator, covered, area_m2)
-    total = 0.0
-    for i in range(n_acting):
-        total += acting[i, 0] * contribution(acting[i, 1], acting[i, 2], acting[i, 3], acting[i, 4], we)
-    return we + total
+    lanes: NDArray, gen: NDArray, x: float, y: float, z: float, t: float, area_m2: float, model: int,
+    options: NDArray,
+) -> float:  # fmt: skip
+    """The vertical wind of thermal model ``model`` at one point over a window's thermals, ``lanes`` of
+    one generation each: the lanes' state at ``t`` (``lanes.refresh_lanes``, ``lanes.life_all``), then
+    the model's blend (``registry.vertical_lanes``), as the compiled engine does it."""
+    n = lanes.shape[0]
+    acting = np.empty((N_ACTING, n))
+    refresh_lanes(lanes, gen, t, acting)
+    life_all(lanes, gen, t, acting)
+    return vertical_lanes(model, acting, n, x, y, z, area_m2, options)
 
 
 @kernel
-def window_vertical_many(table: NDArray, points: NDArray, t: float, area_m2: float, out: NDArray) -> None:
+def window_vertical_many(
+    lanes: NDArray, gen: NDArray, points: NDArray, t: float, area_m2: float, model: int, options: NDArray,
+    out: NDArray,
+) -> None:  # fmt: skip
     """``window_vertical`` at each row ``(x, y, z)`` of ``points``, into ``out``."""
     for i in range(points.shape[0]):
-        out[i] = window_vertical(table, points[i, 0], points[i, 1], points[i, 2], t, area_m2)
+        out[i] = window_vertical(
+            lanes, gen, points[i, 0], points[i, 1], points[i, 2], t, area_m2, model, options
+        )
 
 
 def _check_time(t_s: float) -> float:

@@ -19,7 +19,13 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from soarlab.atmosphere.allen import _finite, _first_bad, _flat, _non_negative, _positive
+from soarlab.atmosphere.arrays import (
+    finite_array,
+    first_bad,
+    flat_broadcast,
+    non_negative_array,
+    positive_array,
+)
 from soarlab.errors import ParameterError
 from soarlab.numerics import kernel
 
@@ -28,14 +34,14 @@ def life_coefficient(
     t_s: ArrayLike, t_birth_s: ArrayLike, t_off_s: ArrayLike, t_life_s: ArrayLike, xi: ArrayLike
 ) -> NDArray[np.float64]:
     """``c_xi(t)`` of MODELS.md §2 (formula in the module docstring); all arguments broadcast."""
-    xi_array = _finite("xi", xi)
+    xi_array = finite_array("xi", xi)
     bad = (xi_array <= 0.0) | (xi_array > 1.0)
     if np.any(bad):
-        raise ParameterError(f"xi: must be in (0, 1], got {_first_bad(xi_array, bad)!r}")
-    t_life = _positive("t_life_s", t_life_s)
-    t_mid = _finite("t_birth_s", t_birth_s) + _non_negative("t_off_s", t_off_s) + 0.5 * t_life
+        raise ParameterError(f"xi: must be in (0, 1], got {first_bad(xi_array, bad)!r}")
+    t_life = positive_array("t_life_s", t_life_s)
+    t_mid = finite_array("t_birth_s", t_birth_s) + non_negative_array("t_off_s", t_off_s) + 0.5 * t_life
     constants = life_constants(t_life, xi_array)
-    shape, (t, t_mid, half_life, d, rate) = _flat(_finite("t_s", t_s), t_mid, *constants)
+    shape, (t, t_mid, half_life, d, rate) = flat_broadcast(finite_array("t_s", t_s), t_mid, *constants)
     out = np.empty(t.size)
     life_many(t, t_mid, half_life, d, rate, out)
     return out.reshape(shape)

@@ -31,7 +31,7 @@ from soarlab.aircraft.base import FlightStatus
 from soarlab.aircraft.kinematics import wrap_angle_rad
 from soarlab.aircraft.point_mass import PointMassGlider
 from soarlab.atmosphere.field import NOISE_BLOCK, Thermal, ThermalField
-from soarlab.atmosphere.lifecycle import life_constants
+from soarlab.atmosphere.lanes import lane_rows
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
 from soarlab.control.features import READINGS, norm
@@ -453,6 +453,8 @@ def _params(rollout: _Rollout) -> np.ndarray:
         "log_every": rollout.recorder.every,
         "thermal_every": rollout.recorder.thermal_every,
         "theta_every": rollout.recorder.theta_every,
+        "thermal_model": wind.model.code,
+        "thermal_options": wind.model_option_values,
         "area_m2": wind.area_m2,
         "ambient_north_mps": wind.ambient_wind_mps[0],
         "ambient_east_mps": wind.ambient_wind_mps[1],
@@ -551,38 +553,16 @@ def _lanes(field: ThermalField, t_end_s: float) -> list[list[Thermal]]:
 
 
 def _lane_table(lanes: list[list[Thermal]]) -> np.ndarray:
-    """Lanes as an array (lanes, generations + 1, ``layout.LANE_COLUMNS``): ``field._Window``'s
-    per-thermal constants by the same numpy expressions, then birth and death. The extra generation,
-    never born (birth and death at +inf), ends every lane (``kernels._vertical_mps``)."""
+    """Lanes as an array (lanes, generations + 1, ``layout.LANE_COLUMNS``) of ``lanes.lane_rows``, as
+    the readable field's windows hold them. The extra generation, never born (birth and death at
+    +inf), ends every lane (``lanes.refresh_lanes``)."""
     thermals = [thermal for lane in lanes for thermal in lane]
     table = np.full((len(lanes), max([len(lane) for lane in lanes] + [0]) + 1, len(LANE_COLUMNS)), np.inf)
     if not thermals:
         return table
-
-    def column(name: str) -> np.ndarray:
-        return np.array([getattr(th, name) for th in thermals], dtype=float)
-
-    vx, vy, t_birth, zi, t_life = (column(n) for n in ("vx_mps", "vy_mps", "t_birth_s", "zi_m", "t_life_s"))
-    half_life, d, rate = life_constants(t_life, column("xi"))
-    columns = {
-        "xa": column("x0_m") - vx * t_birth,
-        "ya": column("y0_m") - vy * t_birth,
-        "vx": vx,
-        "vy": vy,
-        "w_star": column("w_star_mps"),
-        "zi": zi,
-        "inv_zi": 1.0 / zi,
-        "t_mid": t_birth + column("t_off_s") + 0.5 * t_life,
-        "half_life": half_life,
-        "d": d,
-        "rate": rate,
-        "t_birth": t_birth,
-        "t_death": np.array([th.t_death_s for th in thermals]),
-    }
-    rows = np.stack([columns[name] for name in LANE_COLUMNS], axis=-1)
     lane_of = np.repeat(np.arange(len(lanes)), [len(lane) for lane in lanes])
     generation = np.concatenate([np.arange(len(lane)) for lane in lanes if lane])
-    table[lane_of, generation] = rows
+    table[lane_of, generation] = lane_rows(thermals)
     return table
 
 

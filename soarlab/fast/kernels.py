@@ -40,16 +40,9 @@ from soarlab.aircraft.point_mass import (
     rates,
     trig,
 )
-from soarlab.atmosphere.allen import (
-    CEILING_H,
-    R2_FLOOR_M,
-    contribution,
-    environment_sink,
-    height_terms,
-    height_terms_from_cbrt,
-)
 from soarlab.atmosphere.field import _INTERVAL_EPS
-from soarlab.atmosphere.lifecycle import point_life
+from soarlab.atmosphere.lanes import life_all, refresh_lanes
+from soarlab.atmosphere.registry import vertical_lanes
 from soarlab.control.alpha import alpha_command
 from soarlab.control.arena import steer_to_centre
 from soarlab.control.baselines import climb_rule_bank, climb_rule_smooth
@@ -65,18 +58,6 @@ from soarlab.control.features import (
     tie_count,
 )
 from soarlab.fast.layout import (
-    A_C,
-    A_INV_ZI,
-    A_LIFE,
-    A_PRESENT,
-    A_R,
-    A_R2BAR,
-    A_SWD,
-    A_WBAR,
-    A_WSTAR,
-    A_X,
-    A_Y,
-    A_ZI,
     CLIMB_RULE,
     ERR_COMMAND,
     ERR_INITIAL,
@@ -85,39 +66,17 @@ from soarlab.fast.layout import (
     ERR_UNIFORMS,
     FIXED_BANK,
     FLYING,
-    H_COVER,
-    H_FLAG,
-    H_NEAR,
-    H_NUMER,
-    H_R2BAR,
-    H_SWD,
-    H_WBAR,
-    HALF_LIFE,
-    INV_ZI,
     N_FEATURES,
     NON_FINITE,
     QLEARNING,
-    RATE,
-    T_BIRTH,
-    T_DEATH,
-    TMID,
-    VX,
-    VY,
-    WSTAR,
-    XA,
-    YA,
     ZERO_SPEED,
-    ZI,
-    D,
 )
-from soarlab.numerics import DBL_MIN, cbrt_below_one, distance_m
+from soarlab.numerics import distance_m
 from soarlab.units import G_MPS2
 
 drop_stale_cache(__file__)
 
 _NAN = math.nan
-_FAR = 4.0 * (1.0 + 1e-6)
-"""``(r / r2)^2`` beyond which ``x = r / r2 >= 2`` holds after rounding (with a margin of 1e-6)."""
 
 # ---------------------------------------------------------------------------------------------------
 # Arrays without reference counts.
@@ -152,161 +111,26 @@ def _borrowed(typingctx, array):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _refresh_lanes(lanes: np.ndarray, gen: np.ndarray, s, t: float, acting: np.ndarray) -> None:
-    """Move every lane's pointer to its generation at ``t`` and copy that generation's height constants
-    into ``acting`` (``A_INV_ZI``, ``A_ZI``, ``A_WSTAR``, ``A_PRESENT``); ``s.field_next_t_s`` becomes
-    the next birth or death, before which no lane changes."""
-    next_t = math.inf
-    present = 0
-    for lane in range(lanes.shape[0]):
-        g = gen[lane]
-        while lanes[lane, g, T_DEATH] <= t:
-            g += 1
-        gen[lane] = g
-        if lanes[lane, g, T_BIRTH] > t:
-            acting[A_PRESENT, lane] = 0.0
-            next_t = min(next_t, lanes[lane, g, T_BIRTH])
-            continue
-        present = 1
-        acting[A_PRESENT, lane] = 1.0
-        acting[A_INV_ZI, lane] = lanes[lane, g, INV_ZI]
-        acting[A_ZI, lane] = lanes[lane, g, ZI]
-        acting[A_WSTAR, lane] = lanes[lane, g, WSTAR]
-        next_t = min(next_t, lanes[lane, g, T_DEATH])
-    s.field_next_t_s = next_t
-    s.field_present = present
-    s.field_t_s = _NAN  # the life coefficients are due again
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _life_all(lanes: np.ndarray, gen: np.ndarray, t: float, acting: np.ndarray) -> None:
-    """``lifecycle.point_life`` and the drifted centre of every present lane at ``t`` (``A_LIFE``,
-    ``A_X``, ``A_Y``): RK4's k2 and k3, and its k4 and the new state, share them."""
-    for lane in range(lanes.shape[0]):
-        if acting[A_PRESENT, lane] == 0.0:
-            continue
-        g = gen[lane]
-        acting[A_LIFE, lane] = point_life(
-            t, lanes[lane, g, TMID], lanes[lane, g, HALF_LIFE], lanes[lane, g, D], lanes[lane, g, RATE]
-        )
-        acting[A_X, lane] = lanes[lane, g, XA] + lanes[lane, g, VX] * t
-        acting[A_Y, lane] = lanes[lane, g, YA] + lanes[lane, g, VY] * t
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _sink_terms(c, w_bar, r2bar, swd, disc, dx, dy, alive) -> tuple[float, bool]:
-    """A lane's term of the sink's numerator (0 unless ``alive``) and whether the point may lie within
-    2 r2 of it (beyond that for certain, its contribution is exactly 0)."""
-    numerator = c * w_bar * (1.0 - swd) * disc
-    r2 = r2bar if r2bar > R2_FLOOR_M else R2_FLOOR_M
-    near = alive & (not dx * dx + dy * dy > _FAR * r2 * r2)
-    return (numerator if alive else 0.0), near
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _all_lanes(acting: np.ndarray, n: int, x: float, y: float, z: float) -> int:
-    """Every lane at the point, branch-free so that the compiler runs the lanes side by side in vector
-    registers: ``allen.height_terms`` with the cube root ``cbrt_below_one`` (no branch), ``pi r2bar^2``
-    (the lane's term of the covered area, 0 where it does not act), its term of the sink's numerator and
-    whether the point is near it. Returns how many lanes ``_vertical_mps`` must redo one by one.
-
-    ``H_FLAG`` is 0 where the lane does not act (absent, or the height is outside (0, 0.9]), 1 where
-    the values stand, 3 where the height is subnormal, outside ``cbrt_below_one``'s range (redone with
-    ``cube_root``).
-    """
-    redo = 0
-    for i in range(n):
-        h = z * acting[A_INV_ZI, i]
-        w_bar, r2bar, swd = height_terms_from_cbrt(h, cbrt_below_one(h), acting[A_WSTAR, i], acting[A_ZI, i])
-        disc = math.pi * (r2bar * r2bar)
-        acts = (acting[A_PRESENT, i] != 0.0) & (0.0 < h) & (h <= CEILING_H)
-        normal = h >= DBL_MIN
-        c = acting[A_LIFE, i]
-        numerator, near = _sink_terms(
-            c, w_bar, r2bar, swd, disc, x - acting[A_X, i], y - acting[A_Y, i], acts & (c > 0.0)
-        )
-        acting[H_WBAR, i] = w_bar
-        acting[H_R2BAR, i] = r2bar
-        acting[H_SWD, i] = swd
-        acting[H_COVER, i] = disc if acts else 0.0
-        acting[H_NUMER, i] = numerator
-        acting[H_NEAR, i] = 1.0 if near else 0.0
-        acting[H_FLAG, i] = (1.0 if normal else 3.0) if acts else 0.0
-        redo += acts & (not normal)
-    return redo
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _redo_lane(acting: np.ndarray, lane: int, x: float, y: float, z: float) -> None:
-    """``_all_lanes`` for one lane with ``allen.height_terms`` itself (a subnormal height)."""
-    h = z * acting[A_INV_ZI, lane]
-    w_bar, r2bar, swd = height_terms(h, acting[A_WSTAR, lane], acting[A_ZI, lane])
-    disc = math.pi * (r2bar * r2bar)
-    c = acting[A_LIFE, lane]
-    numerator, near = _sink_terms(
-        c, w_bar, r2bar, swd, disc, x - acting[A_X, lane], y - acting[A_Y, lane], c > 0.0
-    )
-    acting[H_WBAR, lane] = w_bar
-    acting[H_R2BAR, lane] = r2bar
-    acting[H_SWD, lane] = swd
-    acting[H_COVER, lane] = disc
-    acting[H_NUMER, lane] = numerator
-    acting[H_NEAR, lane] = 1.0 if near else 0.0
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def _vertical_mps(
-    lanes: np.ndarray,
-    gen: np.ndarray,
-    s,
-    area: float,
-    x: float,
-    y: float,
-    z: float,
-    t: float,
-    acting: np.ndarray,
+    p, lanes: np.ndarray, gen: np.ndarray, s, x: float, y: float, z: float, t: float, acting: np.ndarray
 ) -> tuple[bool, float]:
     """``ThermalField._point_vertical`` over the thermals present at ``t``: ``(any present, w)``.
 
-    Lanes are in the field's window order (scripted thermals, then the random slots), and the covered
-    area and the sink's numerator add their terms in that order, as the reference does; a lane that
-    does not act adds 0.0, which leaves those sums (never -0.0: every term is >= 0) unchanged.
-    ``acting`` (``layout.ACTING_ROWS`` x lanes) is scratch: rows ``A_C..A_SWD`` collect the thermals
-    that act at the point, one per column; per lane, the others keep its current generation
-    (``_refresh_lanes``), its life coefficient and centre at the last instant (``_life_all``) and its
-    values at the point (``_all_lanes``).
+    The lanes' state is refreshed only when it can change: their generations at a birth or death
+    (``lanes.refresh_lanes``), their life coefficients and centres when the instant changes
+    (``lanes.life_all``; an RK4 step's stages come two at an instant). Then the model's blend,
+    ``registry.vertical_lanes``, as the readable field calls it.
     """
     if t >= s.field_next_t_s:
-        _refresh_lanes(lanes, gen, s, t, acting)
+        next_t, present = refresh_lanes(lanes, gen, t, acting)
+        s.field_next_t_s = next_t
+        s.field_present = 1 if present else 0
+        s.field_t_s = _NAN  # the life coefficients are due again
     if t != s.field_t_s:
-        _life_all(lanes, gen, t, acting)
+        life_all(lanes, gen, t, acting)
         s.field_t_s = t
-    n_lanes = lanes.shape[0]
-    if _all_lanes(acting, n_lanes, x, y, z):
-        for lane in range(n_lanes):
-            if acting[H_FLAG, lane] > 1.0:
-                _redo_lane(acting, lane, x, y, z)
-    numerator = 0.0
-    covered = 0.0
-    for lane in range(n_lanes):
-        covered += acting[H_COVER, lane]
-        numerator += acting[H_NUMER, lane]
-    n_acting = 0
-    for lane in range(n_lanes):
-        if acting[H_NEAR, lane] != 0.0:
-            acting[A_C, n_acting] = acting[A_LIFE, lane]
-            acting[A_R, n_acting] = distance_m(x - acting[A_X, lane], y - acting[A_Y, lane])
-            acting[A_WBAR, n_acting] = acting[H_WBAR, lane]
-            acting[A_R2BAR, n_acting] = acting[H_R2BAR, lane]
-            acting[A_SWD, n_acting] = acting[H_SWD, lane]
-            n_acting += 1
-    we = environment_sink(numerator, covered, area)
-    total = 0.0
-    for i in range(n_acting):
-        total += acting[A_C, i] * contribution(
-            acting[A_R, i], acting[A_WBAR, i], acting[A_R2BAR, i], acting[A_SWD, i], we
-        )
-    return s.field_present != 0, we + total
+    w = vertical_lanes(p.thermal_model, acting, lanes.shape[0], x, y, z, p.area_m2, p.thermal_options)
+    return s.field_present != 0, w
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -323,7 +147,7 @@ def _wind(p, s, lanes, gen, noise, noise_k0, x, y, z, t, acting) -> tuple[float,
         wn = wn + noise[row, 0]
         we = we + noise[row, 1]
         wu = wu + noise[row, 2]
-    present, w = _vertical_mps(lanes, gen, s, p.area_m2, x, y, z, t, acting)
+    present, w = _vertical_mps(p, lanes, gen, s, x, y, z, t, acting)
     if present:
         wu += w
     return wn, we, wu

@@ -20,6 +20,43 @@ from soarlab.aircraft.base import (
     STATUS_BY_CODE,
     ZERO_SPEED_CODE,
 )
+from soarlab.atmosphere.lanes import (  # noqa: F401  (the engine's names for the lanes' layout)
+    A_C,
+    A_INV_ZI,
+    A_LIFE,
+    A_PRESENT,
+    A_R,
+    A_R2BAR,
+    A_SWD,
+    A_WBAR,
+    A_WSTAR,
+    A_X,
+    A_Y,
+    A_ZI,
+    ACTING_ROWS,
+    H_COVER,
+    H_FLAG,
+    H_NEAR,
+    H_NUMER,
+    H_R2BAR,
+    H_SWD,
+    H_WBAR,
+    HALF_LIFE,
+    INV_ZI,
+    LANE_COLUMNS,
+    RATE,
+    T_BIRTH,
+    T_DEATH,
+    TMID,
+    VX,
+    VY,
+    WSTAR,
+    XA,
+    YA,
+    ZI,
+    D,
+)
+from soarlab.atmosphere.registry import MODEL_OPTIONS
 
 _F = np.float64
 _I = np.int64
@@ -49,7 +86,10 @@ PARAMS: Final = np.dtype(
         ("log_every", _I),
         ("thermal_every", _I),
         ("theta_every", _I),
-        # Thermal field (the thermals themselves are in the lane arrays).
+        # Thermal field (the thermals themselves are in the lane arrays): the model's code and options
+        # (``atmosphere.registry``), the arena's area, the ambient wind and the noise.
+        ("thermal_model", _I),
+        ("thermal_options", _F, (MODEL_OPTIONS,)),
         ("area_m2", _F),
         ("ambient_north_mps", _F),
         ("ambient_east_mps", _F),
@@ -189,22 +229,6 @@ ERRORS: Final = (
 """Error code -> message; codes 1, 2 and 5 are the reference's own errors (it raises them)."""
 NO_ERROR, ERR_Q_NONFINITE, ERR_COMMAND, ERR_UNIFORMS, ERR_NOISE, ERR_INITIAL = range(6)
 
-
-LANE_COLUMNS: Final = (
-    "xa", "ya", "vx", "vy", "w_star", "zi", "inv_zi", "t_mid", "half_life", "d", "rate", "t_birth", "t_death",
-)  # fmt: skip
-"""One thermal generation: ``field._Window``'s per-thermal constants, then when it is present."""
-XA, YA, VX, VY, WSTAR, ZI, INV_ZI, TMID, HALF_LIFE, D, RATE, T_BIRTH, T_DEATH = range(len(LANE_COLUMNS))
-
-ACTING_ROWS: Final = (
-    "c", "r", "w_bar", "r2bar", "swd", "life", "x", "y", "inv_zi", "zi", "w_star", "present", "h_w_bar",
-    "h_r2bar", "h_swd", "h_flag", "h_cover", "h_numerator", "h_near",
-)  # fmt: skip
-"""Rows of the field's scratch array (rows x lanes, ``kernels._vertical_mps``): the thermals acting at
-the point asked, one per column; per lane, its life coefficient and centre at the last instant asked,
-its current generation's height constants, and its values at the point asked."""
-A_C, A_R, A_WBAR, A_R2BAR, A_SWD, A_LIFE, A_X, A_Y, A_INV_ZI, A_ZI, A_WSTAR, A_PRESENT = range(12)
-H_WBAR, H_R2BAR, H_SWD, H_FLAG, H_COVER, H_NUMER, H_NEAR = range(12, len(ACTING_ROWS))
 
 CONTROLLERS: Final = ("qlearning", "straight", "fixed_bank", "climb_rule")
 """The controllers the engine flies, by code (``PARAMS.controller``)."""

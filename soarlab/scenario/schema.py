@@ -234,7 +234,33 @@ class ThermalsConfig(_Model):
     )
 
 
+class ThermalModelConfig(_Model):
+    """Which thermal model the field's thermals follow (``soarlab.atmosphere.registry``), and its options."""
+
+    type: str = Field(default="allen", description="allen (Allen 2006, the paper's) or bell (Gaussian).")
+    options: dict[str, Number] = Field(
+        default_factory=dict, description="The model's own options, e.g. bell: radius_m, sink_mps."
+    )
+
+    @model_validator(mode="after")
+    def _model_known(self) -> ThermalModelConfig:
+        from soarlab.atmosphere.registry import THERMAL_MODELS
+
+        model = THERMAL_MODELS.get(self.type)
+        if model is None:
+            raise ValueError(
+                f"type: unknown thermal model {short(self.type)}{did_you_mean(self.type, THERMAL_MODELS)}; "
+                f"expected one of {', '.join(sorted(THERMAL_MODELS))}"
+            )
+        try:
+            model.build_options(dict(self.options))
+        except SoarlabError as error:
+            raise ValueError(f"options.{error}") from None
+        return self
+
+
 class AtmosphereConfig(_Model):
+    model: ThermalModelConfig = ThermalModelConfig()
     thermals: ThermalsConfig = ThermalsConfig()
     noise: NoiseConfig = NoiseConfig()
     wind_mps: WindConfig = Field(default=WindConfig(), description="Uniform ambient wind (north, east, up).")
