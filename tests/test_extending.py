@@ -50,7 +50,8 @@ def run_script(guide, name: str) -> subprocess.CompletedProcess:
 def test_the_guide_holds_the_recipes_files(guide):
     _, scripts = guide
     assert scripts == ["polar_beeler_2m.py", "fly_kinematic.py", "fly_weave.py"]
-    assert "THERMAL-MODEL RECIPE" in GUIDE.read_text(encoding="utf-8")
+    text = GUIDE.read_text(encoding="utf-8")
+    assert "## Add a thermal model" in text and "RECIPE:" not in text
 
 
 def test_the_new_airframe_flies_its_exact_polar(guide):

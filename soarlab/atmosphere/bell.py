@@ -10,8 +10,8 @@ respawn (MODELS.md §2), and the lane's columns read as:
 - ``zi``: the top of the thermal; it acts at heights ``0 < z <= zi`` and not above.
 
 The field's options give the radius ``R`` of every thermal and a sink ``S >= 0`` that the air between
-thermals sinks at, wherever a thermal is present (as with Allen's environment sink, there is none
-without a thermal):
+thermals sinks at, at heights that a present thermal reaches (as with Allen's environment sink, there
+is none without a thermal, nor above the thermals' tops):
 
     w = -S + sum_k c_k W_k exp(-(r_k / R)^2).
 
@@ -61,13 +61,16 @@ def bell_updraft(r: float, w: float, radius: float) -> float:
 @kernel(inline=True)
 def lanes_vertical(acting: NDArray, n: int, x: float, y: float, z: float, options: NDArray) -> float:
     """``-S + sum_k c_k W_k exp(-(r_k/R)^2)`` over the present lanes of ``acting`` whose thermal reaches
-    the height (``0 < z / zi <= 1``); ``-S`` alone where none is alive there."""
+    the height (``0 < z / zi <= 1``); 0 where no present thermal reaches it (above every top)."""
     radius = options[RADIUS_OPTION]
-    total = -options[SINK_OPTION]
+    total = 0.0
+    reached = False
     for lane in range(n):
         h = z * acting[A_INV_ZI, lane]
-        c = acting[A_LIFE, lane]
-        if acting[A_PRESENT, lane] != 0.0 and 0.0 < h and h <= 1.0 and c > 0.0:
-            r = distance_m(x - acting[A_X, lane], y - acting[A_Y, lane])
-            total += c * bell_updraft(r, acting[A_WSTAR, lane], radius)
-    return total
+        if acting[A_PRESENT, lane] != 0.0 and 0.0 < h and h <= 1.0:
+            reached = True
+            c = acting[A_LIFE, lane]
+            if c > 0.0:
+                r = distance_m(x - acting[A_X, lane], y - acting[A_Y, lane])
+                total += c * bell_updraft(r, acting[A_WSTAR, lane], radius)
+    return total - options[SINK_OPTION] if reached else 0.0

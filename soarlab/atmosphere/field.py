@@ -1,20 +1,23 @@
-"""Many Allen thermals in a circular arena: drift, life cycle, respawn, environment sink, noise and a
-uniform ambient wind (MODELS.md §1-2). ``ThermalField`` implements ``soarlab.aircraft.base.WindField``.
+"""Many thermals in a circular arena: drift, life cycle, respawn, noise and a uniform ambient wind
+(MODELS.md §1-2). ``ThermalField`` implements ``soarlab.aircraft.base.WindField``.
 
-The vertical wind at a point is the blend of MODELS.md §1,
+The vertical wind at a point is the blend of the field's thermal model (``atmosphere.registry``) over
+the thermals present at ``t``, each with its own strength, depth, drifted centre and life coefficient
+``c_k``, plus the ambient 'up' and the noise. Allen's model (the default, the paper's) is the blend of
+MODELS.md §1,
 
     w = we + sum_k c_k w2_k (1 - we / w_peak_k),
 
-over the thermals present at ``t`` (each with its own ``w*``, ``zi``, drifted centre and life
-coefficient ``c_k``), plus the ambient 'up' and the noise. The paper's still air ("no thermal but a
-noisy downdraft") is ``n_thermals=0`` with a negative ambient 'up' and vertical noise.
+and the Gaussian bell is ``-S + sum_k c_k W_k exp(-(r_k / R)^2)`` (``atmosphere.bell``). The paper's
+still air ("no thermal but a noisy downdraft") is ``n_thermals=0`` with a negative ambient 'up' and
+vertical noise.
 
 Thermals. ``n_thermals`` random slots each hold one thermal at every instant: a thermal is present from
 its birth ``t_birth_s`` (latency first, ``c = 0``) to its death ``t_birth + t_off + t_life``, when the
 slot's next generation is born. Its centre is ``x0 + vx (t - t_birth)``: ``x0_m``, ``y0_m`` are where
 it is born (drawn uniformly over the arena disc). Scripted thermals have fixed parameters, live once and
-are not replaced. Every present thermal, latent or not, occupies its ``pi r2bar^2`` in the denominator
-of the environment sink (eq. 21), wherever its centre has drifted.
+are not replaced. In Allen's model every present thermal, latent or not, occupies its ``pi r2bar^2``
+in the denominator of the environment sink (eq. 21), wherever its centre has drifted.
 
 Determinism. ``wind_at`` is a pure function of ``(position, t)`` and the two SeedSequences given at
 construction, whatever order queries come in (RK4 stages, plots at arbitrary times):
@@ -29,10 +32,9 @@ construction, whatever order queries come in (RK4 stages, plots at arbitrary tim
   ``SeedSequence(noise_seed.entropy, spawn_key=(*noise_seed.spawn_key, k // 4096))`` and cached. The
   noise is the same at every position at one instant (the aircraft is a point).
 - The set of present thermals only changes at births and deaths, so it is cached, with the time window
-  over which it holds and its per-thermal constants (as arrays for batch queries, as float tuples for
-  single points). A single point, the loop's case, runs a plain-float loop over the thermals: at N = 16
-  that is about four times faster than numpy's per-call overhead allows. Both paths evaluate the same
-  formulas and agree to rounding (tests check it); each path alone is exactly repeatable.
+  over which it holds and its thermals as lanes (``atmosphere.lanes``). A point, or many, is one
+  compiled call, ``window_vertical``: the same lane kernels and model blend as the compiled engine, so
+  one point, many points and the engine agree to the bit.
 
 Time starts at 0: ``t_s < 0`` is an error.
 

@@ -92,8 +92,9 @@ def _bell_radius(zi: NDArray, z_m: float, options: Any) -> NDArray[np.float64]:
 def _bell_sink(
     h: NDArray, w_star: NDArray, zi: NDArray, life: NDArray, area_m2: float, options: Any
 ) -> NDArray:
-    """The uniform sink ``-S`` (wherever a thermal is present)."""
-    return np.full(h.shape[0], -options.sink_mps)
+    """The uniform sink ``-S`` at heights a present thermal reaches (``0 < h <= 1``), 0 above."""
+    reached = np.any((h > 0.0) & (h <= 1.0), axis=1)
+    return np.where(reached, -options.sink_mps, 0.0)
 
 
 ALLEN, BELL = 0, 1

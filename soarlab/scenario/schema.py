@@ -242,22 +242,6 @@ class ThermalModelConfig(_Model):
         default_factory=dict, description="The model's own options, e.g. bell: radius_m, sink_mps."
     )
 
-    @model_validator(mode="after")
-    def _model_known(self) -> ThermalModelConfig:
-        from soarlab.atmosphere.registry import THERMAL_MODELS
-
-        model = THERMAL_MODELS.get(self.type)
-        if model is None:
-            raise ValueError(
-                f"type: unknown thermal model {short(self.type)}{did_you_mean(self.type, THERMAL_MODELS)}; "
-                f"expected one of {', '.join(sorted(THERMAL_MODELS))}"
-            )
-        try:
-            model.build_options(dict(self.options))
-        except SoarlabError as error:
-            raise ValueError(f"options.{error}") from None
-        return self
-
 
 class AtmosphereConfig(_Model):
     model: ThermalModelConfig = ThermalModelConfig()
@@ -423,6 +407,25 @@ class Scenario(_Model):
                 f"{MAX_THERMAL_GENERATIONS}; raise the lows of ranges.t_life_s or ranges.t_off_s, "
                 "or lower atmosphere.thermals.count"
             )
+        return self
+
+    @model_validator(mode="after")
+    def _thermal_model_known(self) -> Scenario:
+        """``atmosphere.model`` names a registered thermal model, and its options are that model's."""
+        from soarlab.atmosphere.registry import THERMAL_MODELS
+
+        config = self.atmosphere.model
+        model = THERMAL_MODELS.get(config.type)
+        if model is None:
+            names = ", ".join(sorted(THERMAL_MODELS))
+            raise ValueError(
+                f"atmosphere.model.type: unknown thermal model {short(config.type)}"
+                f"{did_you_mean(config.type, THERMAL_MODELS)}; expected one of {names}"
+            )
+        try:
+            model.build_options(dict(config.options))
+        except SoarlabError as error:
+            raise ValueError(f"atmosphere.model.options.{error}") from None
         return self
 
     @model_validator(mode="after")
