@@ -209,6 +209,33 @@ def td_step(reading: int, theta: np.ndarray, action: int, phi: np.ndarray, step:
 
 
 @kernel(inline=True)
+def td_error(
+    energy_m: float, energy_prev_m: float, dt_s: float, reward_scale: float, reward_baseline_mps: float,
+    discount: float, q_next_max: float, q_prev: float,
+) -> tuple[float, float, float]:  # fmt: skip
+    """The paper's transition (Algorithm 1): ``(energy rate, reward, delta)`` with the reward
+    ``scale (dE/dt - baseline)`` measured from two energy heights ``dt_s`` apart and the TD error
+    ``delta = reward + discount max_a' Q(s', a') - Q(s, a)``."""
+    energy_rate = (energy_m - energy_prev_m) / dt_s
+    reward = reward_scale * (energy_rate - reward_baseline_mps)
+    return energy_rate, reward, reward + discount * q_next_max - q_prev
+
+
+@kernel(inline=True)
+def trace_step(
+    reading: int, theta: np.ndarray, trace: np.ndarray, trace_factor: float, action: int, phi: np.ndarray,
+    step: float,
+) -> None:  # fmt: skip
+    """Watkins's Q(lambda) on flat ``theta`` and ``trace``: ``e <- factor e + phi(s, a)``, then
+    ``theta <- theta + step e`` (``step = learning_rate delta``)."""
+    for i in range(trace.shape[0]):
+        trace[i] *= trace_factor
+    td_step(reading, trace, action, phi, 1.0)
+    for i in range(trace.shape[0]):
+        theta[i] += step * trace[i]
+
+
+@kernel(inline=True)
 def first_max(q: np.ndarray, n: int) -> float:
     """Python's ``max(q[:n])``: the first element, replaced by any later one that compares greater."""
     best = q[0]

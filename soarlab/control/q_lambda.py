@@ -20,6 +20,7 @@ import numpy as np
 
 from soarlab.aircraft.base import AircraftState, Command
 from soarlab.control.alpha import AlphaPolicy
+from soarlab.control.features import trace_step
 from soarlab.control.q_learning import QLearningConfig, QLearningController
 from soarlab.errors import ParameterError, check_range
 
@@ -54,6 +55,11 @@ class QLambdaController(QLearningController):
         self._trace = np.zeros(self._reading.theta_shape)
 
     @property
+    def trace_factor(self) -> float:
+        """``discount * trace_decay``: what the trace decays by at each transition."""
+        return self._trace_factor
+
+    @property
     def trace(self) -> np.ndarray:
         """A copy of the eligibility trace (theta's shape)."""
         return self._trace.copy()
@@ -68,9 +74,10 @@ class QLambdaController(QLearningController):
 
     def _apply_td_error(self, delta: float) -> None:
         """Watkins Q(lambda): decay the trace, add phi(s, a), and step theta along the trace."""
-        self._trace *= self._trace_factor
-        self._reading.add(self._trace, self._a_prev, self._phi_prev, 1.0)
-        self._theta += (self.config.learning_rate * delta) * self._trace
+        trace_step(
+            self._reading.code, self._theta.reshape(-1), self._trace.reshape(-1), self._trace_factor,
+            self._a_prev, self._phi_prev, self.config.learning_rate * delta,
+        )  # fmt: skip
 
     def _choose(self, state: AircraftState) -> Command:
         command = super()._choose(state)

@@ -47,6 +47,7 @@ from soarlab.control.features import (
     greedy_action,
     make_reading,
     norm,
+    td_error,
     tie_count,
 )
 from soarlab.errors import ParameterError, SoarlabError, check_finite, check_positive, check_range
@@ -279,10 +280,11 @@ class QLearningController:
             raise ParameterError(
                 f"state.t_s: must increase between act() calls, got {state.t_s!r} after {self._t_prev_s!r}"
             )
-        energy_rate = (state.energy_height_m - self._E_prev_m) / dt
         config = self.config
-        reward = config.reward_scale * (energy_rate - config.reward_baseline_mps)
-        delta = reward + config.discount * first_max(self._q, self._n_actions) - self._q_prev
+        energy_rate, reward, delta = td_error(
+            state.energy_height_m, self._E_prev_m, dt, config.reward_scale, config.reward_baseline_mps,
+            config.discount, first_max(self._q, self._n_actions), self._q_prev,
+        )  # fmt: skip
         self._apply_td_error(delta)
         self._reading.q_values(self._theta, self._F, self._q)
         self._energy_rate_mps = energy_rate

@@ -35,6 +35,7 @@ from soarlab.atmosphere.lanes import lane_rows
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
 from soarlab.control.features import READINGS, norm
+from soarlab.control.q_lambda import QLambdaController
 from soarlab.control.q_learning import QLearningController, save_theta
 from soarlab.errors import ParameterError, SoarlabError
 from soarlab.fast import jsbsim_loop, kernels
@@ -512,6 +513,7 @@ def _controller_values(controller: Any, name: str) -> dict[str, float]:
             "reward_baseline_mps": config.reward_baseline_mps,
             "reading": READINGS[controller.reading].code,
             "n_actions": controller.n_actions,
+            "trace_factor": controller.trace_factor if isinstance(controller, QLambdaController) else 0.0,
         }
     if isinstance(controller, FixedBank):
         return values | {"fixed_bank_rad": controller.bank_rad}

@@ -54,8 +54,10 @@ from soarlab.control.features import (
     norm,
     observe_features,
     q_values,
+    td_error,
     td_step,
     tie_count,
+    trace_step,
 )
 from soarlab.fast.layout import (
     CLIMB_RULE,
@@ -68,6 +70,7 @@ from soarlab.fast.layout import (
     FLYING,
     N_FEATURES,
     NON_FINITE,
+    QLAMBDA,
     QLEARNING,
     ZERO_SPEED,
 )
@@ -310,11 +313,14 @@ def _observe(p, s, mu: float, beta: float, theta, F, q, eff) -> None:
 @njit(cache=True, error_model="numpy")
 def _update(p, s, theta, phi_prev, F, q) -> None:
     """``QLearningController._update``: reward from the two energy heights, TD step on theta."""
-    dt = s.t_s - s.t_prev_s
-    energy_rate = (s.energy_height_m - s.E_prev_m) / dt
-    reward = p.reward_scale * (energy_rate - p.reward_baseline_mps)
-    delta = reward + p.discount * first_max(q, p.n_actions) - s.q_prev
-    td_step(p.reading, theta, s.a_prev, phi_prev, p.learning_rate * delta)
+    energy_rate, reward, delta = td_error(
+        s.energy_height_m, s.E_prev_m, s.t_s - s.t_prev_s, p.reward_scale, p.reward_baseline_mps,
+        p.discount, first_max(q, p.n_actions), s.q_prev,
+    )  # fmt: skip
+    if p.controller == QLAMBDA:
+        trace_step(p.reading, theta, s.trace, p.trace_factor, s.a_prev, phi_prev, p.learning_rate * delta)
+    else:
+        td_step(p.reading, theta, s.a_prev, phi_prev, p.learning_rate * delta)
     _q_values(p, theta, F, q)
     s.measured_energy_rate_mps = energy_rate
     s.reward_mps = reward
@@ -377,6 +383,14 @@ def _choose(p, s, phi_prev, F, q, eff, uniforms) -> None:
     s.cmd_alpha_rad = s.alpha_cmd_rad
     s.cmd_beta_rad = s.beta_cmd_rad
     s.cmd_mu_rad = s.mu_cmd_rad
+    if p.controller == QLAMBDA and s.exploratory and q[action] < first_max(q, n):
+        s.trace[:] = 0.0  # Watkins's cut: the trace credits greedy continuations only
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _learns(p) -> bool:
+    """Whether the roll-out's controller is the paper's learner (with or without a trace)."""
+    return p.controller == QLEARNING or p.controller == QLAMBDA
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -395,7 +409,9 @@ def _sync_commands(p, s) -> None:
 
 @njit(cache=True, error_model="numpy")
 def _learner_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
-    """``QLearningController.reset``."""
+    """``QLearningController.reset`` (and ``QLambdaController``'s, which clears its trace)."""
+    if p.controller == QLAMBDA:
+        s.trace[:] = 0.0
     s.pending = 0
     s.resync = 0
     _sync_commands(p, s)
@@ -419,7 +435,10 @@ def _learner_act(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _learner_pause(s) -> None:
+def _learner_pause(p, s) -> None:
+    """``QLearningController.pause`` (and ``QLambdaController``'s, which clears its trace)."""
+    if p.controller == QLAMBDA:
+        s.trace[:] = 0.0
     s.pending = 0
     s.resync = 1
     _clear_log(s)
@@ -458,7 +477,7 @@ def _climb_rule_start(s) -> None:
 @njit(cache=True, error_model="numpy")
 def _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
     """The roll-out's controller's ``reset``."""
-    if p.controller == QLEARNING:
+    if _learns(p):
         _learner_reset(p, s, theta, phi_prev, F, q, eff, uniforms)
         return
     if p.controller == CLIMB_RULE:
@@ -469,7 +488,7 @@ def _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
 @njit(cache=True, error_model="numpy")
 def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
     """The roll-out's controller's ``act``."""
-    if p.controller == QLEARNING:
+    if _learns(p):
         _learner_act(p, s, theta, phi_prev, F, q, eff, uniforms)
         return
     if p.controller == CLIMB_RULE:
@@ -483,8 +502,8 @@ def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
 @njit(cache=True, error_model="numpy", inline="always")
 def _controller_pause(p, s) -> None:
     """The roll-out's controller's ``pause``: the guard flies (the climb rule restarts on return)."""
-    if p.controller == QLEARNING:
-        _learner_pause(s)
+    if _learns(p):
+        _learner_pause(p, s)
     elif p.controller == CLIMB_RULE:
         s.resync = 1
 
@@ -581,7 +600,7 @@ def _record(p, s, theta, force, traj, traj_n, theta_log, theta_n, therm, therm_n
         row[21] = s.cmd_beta_rad
         row[22] = s.cmd_mu_rad
         c = 23  # the controller's columns (layout.CONTROLLER_COLUMNS), then the guard's
-        if p.controller == QLEARNING:
+        if _learns(p):
             row[23] = s.reward_mps
             row[24] = s.measured_energy_rate_mps
             row[25] = s.td_error

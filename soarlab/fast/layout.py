@@ -61,6 +61,11 @@ from soarlab.atmosphere.registry import MODEL_OPTIONS
 _F = np.float64
 _I = np.int64
 
+N_FEATURES: Final = 15
+MAX_ACTIONS: Final = 9
+THETA_SIZE: Final = MAX_ACTIONS * N_FEATURES
+"""theta rows hold 135 values; readings with one theta of 15 use the first 15."""
+
 PARAMS: Final = np.dtype(
     [
         # Point mass: soarlab.aircraft.point_mass._coefficients, in its order, then the flight limits.
@@ -112,6 +117,7 @@ PARAMS: Final = np.dtype(
         ("reward_baseline_mps", _F),
         ("reading", _I),
         ("n_actions", _I),
+        ("trace_factor", _F),
         # Which controller (CONTROLLERS), and the baselines' parameters.
         ("controller", _I),
         ("fixed_bank_rad", _F),
@@ -193,6 +199,7 @@ ROLLOUT: Final = np.dtype(
         ("exploratory", _I),
         ("action", _I),
         ("updated", _I),
+        ("trace", _F, (THETA_SIZE,)),
         # Climb rule.
         ("climb_smoothed_mps", _F),
         ("circling", _I),
@@ -230,9 +237,9 @@ ERRORS: Final = (
 NO_ERROR, ERR_Q_NONFINITE, ERR_COMMAND, ERR_UNIFORMS, ERR_NOISE, ERR_INITIAL = range(6)
 
 
-CONTROLLERS: Final = ("qlearning", "straight", "fixed_bank", "climb_rule")
+CONTROLLERS: Final = ("qlearning", "straight", "fixed_bank", "climb_rule", "qlambda")
 """The controllers the engine flies, by code (``PARAMS.controller``)."""
-QLEARNING, STRAIGHT, FIXED_BANK, CLIMB_RULE = range(len(CONTROLLERS))
+QLEARNING, STRAIGHT, FIXED_BANK, CLIMB_RULE, QLAMBDA = range(len(CONTROLLERS))
 _GUARD_COLUMNS = ("mu_cmd_rad", "beta_cmd_rad", "alpha_cmd_rad", "guard_active", "arena_distance_m")
 CONTROLLER_COLUMNS: Final = {
     "qlearning": (
@@ -242,6 +249,10 @@ CONTROLLER_COLUMNS: Final = {
     "straight": _GUARD_COLUMNS,
     "fixed_bank": _GUARD_COLUMNS,
     "climb_rule": ("climb_smoothed_mps", "circling", *_GUARD_COLUMNS),
+    "qlambda": (
+        "reward_mps", "measured_energy_rate_mps", "td_error", "updated", "theta_norm", "exploratory",
+        "action", *_GUARD_COLUMNS,
+    ),
 }  # fmt: skip
 """``ArenaGuard(controller).log_fields()`` keys, in order, for each controller."""
 
@@ -254,7 +265,3 @@ def trajectory_columns(controller: str) -> tuple[str, ...]:
 TRAJECTORY_COLUMNS: Final = trajectory_columns("qlearning")
 """The Q-learner's, the widest."""
 N_COLUMNS: Final = max(len(trajectory_columns(name)) for name in CONTROLLERS)
-N_FEATURES: Final = 15
-MAX_ACTIONS: Final = 9
-THETA_SIZE: Final = MAX_ACTIONS * N_FEATURES
-"""theta rows hold 135 values; readings with one theta of 15 use the first 15."""
