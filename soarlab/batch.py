@@ -80,7 +80,7 @@ def run_rollout(scenario: Scenario, index: int, out_dir: Path) -> dict[str, Any]
     from soarlab import sim
 
     flown = rollout_scenario(scenario, index)
-    result = sim.run(flown, Path(out_dir), progress=False, figures=False)
+    result = sim.run(flown, Path(out_dir), progress=False)
     row: dict[str, Any] = {"rollout": int(index), "seed": flown.seed}
     row.update((k, v) for k, v in result.summary.items() if k not in ("wall_time_s", "steps_per_s"))
     row["theta_norm_final"] = _final_theta_norm(Path(out_dir))
@@ -115,9 +115,7 @@ def _first_step(scenario: Scenario) -> None:
     state = trial.aircraft.step(command, physics_dt_s)
     if state.status is FlightStatus.FLYING:
         trial.controller.act(state)
-    close = getattr(trial.aircraft, "close", None)
-    if callable(close):
-        close()
+    trial.aircraft.close()
 
 
 def build_flight(scenario: Scenario, origins: Mapping[str, str] | None = None, *, trial: bool = True):

@@ -35,7 +35,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
@@ -289,7 +289,7 @@ class ChainStep:
 class ChainResult:
     out_dir: Path
     steps: tuple[ChainStep, ...]
-    figure_path: Path
+    figure_path: Path | None
     settling_path: Path
     curves_path: Path
     report_path: Path
@@ -348,14 +348,15 @@ def run_chain(
     keep_logs: bool = False,
     progress: bool = False,
     on_batch: Callable[[Any], None] | None = None,
+    draw: Callable[[Mapping[str, Convergence], Path], Path] | None = None,
 ) -> ChainResult:
     """Fly a batch of each scenario in order into ``out_dir/<id>/`` (resuming what is there), analyse
     its convergence and, with ``warm_start``, start every later scenario's learner from the previous
-    one's ``theta_opt_hat`` (``controller.warm_start``). Writes ``convergence.png`` (the paper's
-    Figure 3), ``settling_times.csv``, ``convergence_curves.csv`` and ``convergence.json`` (what was
-    done) into ``out_dir``."""
+    one's ``theta_opt_hat`` (``controller.warm_start``). Writes ``settling_times.csv``,
+    ``convergence_curves.csv`` and ``convergence.json`` (what was done) into ``out_dir``, and
+    ``convergence.png`` (the paper's Figure 3) with ``draw(curves, path)`` when given one (the command
+    gives ``report.model_figures.convergence_plot``: a study leaves drawing to the reports)."""
     from soarlab import batch as batches
-    from soarlab.report.model_figures import convergence_plot
     from soarlab.scenario import load_scenario
 
     if not scenarios:
@@ -391,7 +392,7 @@ def run_chain(
         previous_hat = hat_path.resolve() if hat_path is not None else None
 
     curves = {step.name: step.convergence for step in steps}
-    figure_path = convergence_plot(curves, out_dir / "convergence.png")
+    figure_path = None if draw is None else draw(curves, out_dir / "convergence.png")
     settling_path = _write_settling_table(out_dir / "settling_times.csv", steps, n_rollouts)
     curves_path = _write_curves(out_dir / "convergence_curves.csv", steps)
     statement = describe_chain(steps, n_rollouts, warm_start=warm_start)
@@ -424,7 +425,7 @@ def run_chain(
                 for step in steps
             ],
             "files": {
-                "figure": figure_path.name,
+                "figure": None if figure_path is None else figure_path.name,
                 "settling_times": settling_path.name,
                 "curves": curves_path.name,
             },

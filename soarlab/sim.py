@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from soarlab.aircraft.base import Aircraft, AircraftState, Command, FlightStatus, InitialState
+from soarlab.aircraft.base import Aircraft, AircraftState, Command, FlightStatus, FlyableRange, InitialState
 from soarlab.aircraft.registry import build_aircraft
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.registry import build_controller
@@ -90,7 +90,7 @@ def build(scenario: Scenario) -> Flight:
     """Turn a validated scenario into its field, aircraft and (guarded) controller."""
     field = build_field(scenario)
     aircraft = build_aircraft(scenario.backend, field, scenario.aircraft.airframe, scenario.aircraft.options)
-    check_alpha_range(scenario, getattr(aircraft, "airframe", None))
+    check_alpha_range(scenario, aircraft.airframe)
     alpha_cfg = scenario.controller.alpha
     inner = build_controller(
         scenario.controller.type,
@@ -98,7 +98,7 @@ def build(scenario: Scenario) -> Flight:
         alpha_rad=None if alpha_cfg.alpha_deg is None else math.radians(alpha_cfg.alpha_deg),
         alpha_mode=alpha_cfg.mode,
         alpha_damping_gain_s=alpha_cfg.damping_gain_s,
-        airframe=getattr(aircraft, "airframe", None),
+        airframe=aircraft.airframe,
         rng=generator(
             scenario.seed if scenario.controller.seed is None else scenario.controller.seed, "exploration"
         ),
@@ -118,20 +118,18 @@ def build(scenario: Scenario) -> Flight:
     return Flight(scenario, field, aircraft, controller, initial_state(scenario))
 
 
-def check_alpha_range(scenario: Scenario, airframe: Any) -> None:
+def check_alpha_range(scenario: Scenario, airframe: FlyableRange | None) -> None:
     """Refuse a start alpha or a held alpha outside the airframe's flyable range.
 
     Both backends end a flight with status STALL once the air-relative alpha leaves
     ``[airframe.alpha_min_rad, airframe.alpha_max_rad]`` (``BeelerAirframe``; ``JSBSimAirframe`` has its
     own range per airframe), so such a value would stall at the first step. ``controller.alpha.alpha_deg``
     is the alpha every alpha mode holds or damps about (``soarlab.control.alpha``). An airframe without
-    the range (a backend of another kind) is not checked.
+    the range (a backend of another kind, ``airframe`` None) is not checked.
     """
-    low_rad = getattr(airframe, "alpha_min_rad", None)
-    high_rad = getattr(airframe, "alpha_max_rad", None)
-    if low_rad is None or high_rad is None:
+    if airframe is None:
         return
-    name = getattr(airframe, "name", type(airframe).__name__)
+    low_rad, high_rad, name = airframe.alpha_min_rad, airframe.alpha_max_rad, airframe.name
     low_deg, high_deg = math.degrees(low_rad), math.degrees(high_rad)
     for key, value_deg in (
         ("initial.alpha_deg", scenario.initial.alpha_deg),
@@ -145,7 +143,7 @@ def check_alpha_range(scenario: Scenario, airframe: Any) -> None:
             )
 
 
-class _Recorder:
+class Recorder:
     """Decimated logging of the trajectory, the thermals and theta into ``TableWriter``s."""
 
     def __init__(self, flight: Flight, out_dir: Path | None) -> None:
@@ -158,10 +156,9 @@ class _Recorder:
         self.theta_every = max(1, round(1.0 / (cfg.theta_rate_hz * dt)))
         self.flight = flight
         self.controller_keys = tuple(flight.controller.log_fields())
-        backend_fields = getattr(flight.aircraft, "log_fields", None)
-        self.backend_fields: Callable[[], dict[str, float]] | None = backend_fields
-        self.backend_keys = tuple(backend_fields()) if backend_fields else ()
-        theta = getattr(flight.learner, "theta", None)
+        self.backend_fields: Callable[[], dict[str, float]] = flight.aircraft.log_fields
+        self.backend_keys = tuple(self.backend_fields())
+        theta = flight.learner.theta
         self.theta_size = 0 if theta is None else int(theta.size)
         self.writers: dict[str, TableWriter] = {}
         self.last_step = self.last_thermal_step = self.last_theta_step = -1
@@ -187,7 +184,7 @@ class _Recorder:
             row += [command.alpha_rad, command.beta_rad, command.mu_rad]
             fields = self.flight.controller.log_fields()
             row += [float(fields[key]) for key in self.controller_keys]
-            if self.backend_fields is not None:
+            if self.backend_keys:
                 extra = self.backend_fields()
                 row += [float(extra[key]) for key in self.backend_keys]
             self.writers["trajectory"].append(row)
@@ -216,7 +213,7 @@ def fly_period(aircraft: Aircraft, command: Command, substeps: int, physics_dt_s
 
 def fly(
     flight: Flight,
-    recorder: _Recorder,
+    recorder: Recorder,
     *,
     on_progress: Callable[[float], None] | None = None,
 ) -> FlightOutcome:
@@ -273,10 +270,10 @@ def run(
     out_dir: Path | None,
     *,
     progress: bool = True,
-    figures: bool | None = None,
     flight: Flight | None = None,
 ) -> RunResult:
-    """Fly one scenario and write its run directory (manifest, logs, summary, figures).
+    """Fly one scenario and write its run directory (manifest, logs, summary; the command draws the
+    figures from them, ``report.run_figures``).
 
     The manifest says ``incomplete`` with the reason ``running`` (and this process's identity, see
     ``soarlab.runs.manifest``) while the flight is in progress, and ``complete`` only once every file is
@@ -304,17 +301,17 @@ def run(
 
     write_manifest("incomplete", runs.RUNNING)
     try:
-        recorder = _Recorder(flight, out_dir)
-        bar = _progress_bar(scenario, enabled=progress)
+        recorder = Recorder(flight, out_dir)
+        bar = progress_bar(scenario, enabled=progress)
         try:
-            outcome = fly(flight, recorder, on_progress=_advance(bar))
+            outcome = fly(flight, recorder, on_progress=progress_to(bar))
         finally:
             tables.update(recorder.close())
             if bar is not None:
                 bar.close()
         flight_status["flight_status"] = outcome.status.value
         learner = flight.learner
-        if out_dir is not None and getattr(learner, "theta", None) is not None:
+        if out_dir is not None and learner.theta is not None:
             learner.save_theta(out_dir / "theta_final.json")
         summary: dict[str, Any] = {}
         non_finite = ""
@@ -331,9 +328,6 @@ def run(
             }
             runs.atomic_write_json(out_dir / runs.SUMMARY, summary)
         reason = outcome.interrupted or (f"error: {non_finite}" if non_finite else "")
-        if out_dir is not None and not reason:
-            if scenario.logging.figures if figures is None else figures:
-                write_figures(out_dir, flight)
         write_manifest("incomplete" if reason else "complete", reason)
     except BaseException as error:
         with contextlib.suppress(Exception):  # the original error is the one to report
@@ -347,37 +341,7 @@ def run(
     return RunResult(out_dir, outcome, summary)
 
 
-def write_figures(run_dir: Path, flight: Flight) -> list[Path]:
-    """The paper-style figures of one run (its Figures 4, 5 and 6, and theta over time)."""
-    from soarlab import runs
-    from soarlab.report import figures
-
-    traj = runs.read_trajectory(run_dir)
-    thermals = runs.read_table(run_dir, "thermals")
-    out = run_dir / "figures"
-    out.mkdir(exist_ok=True)
-    scales = getattr(flight.learner, "observation_scales", None)
-    zdot_scale = getattr(scales, "zdot_mps", 5.0) if scales is not None else 5.0
-    mu_scale = getattr(scales, "mu_rad", math.radians(25.0)) if scales is not None else math.radians(25.0)
-    s = flight.scenario
-    title = figures.run_title(s.id, s.backend, s.controller.type, s.seed)
-    paths = [
-        figures.flight_timeseries(
-            traj, out / "timeseries.png", zdot_scale_mps=zdot_scale, mu_scale_rad=mu_scale, title=title
-        ),
-        figures.trajectory_3d(traj, thermals, out / "trajectory_3d.png", title=title),
-        figures.ground_track(
-            traj, thermals, out / "ground_track.png", arena_radius_m=s.arena.radius_m, title=title
-        ),
-    ]
-    if (run_dir / "theta.parquet").exists() or (run_dir / "theta.csv").exists():
-        reading = getattr(flight.learner, "reading", None)
-        theta = runs.read_table(run_dir, "theta")
-        paths.append(figures.theta_history(theta, out / "theta.png", reading=reading, title=title))
-    return paths
-
-
-def _advance(bar: Any) -> Callable[[float], None] | None:
+def progress_to(bar: Any) -> Callable[[float], None] | None:
     """The ``on_progress`` that moves ``bar`` (if any) to the simulated time reached."""
     if bar is None:
         return None
@@ -391,7 +355,7 @@ def _advance(bar: Any) -> Callable[[float], None] | None:
     return advance
 
 
-def _progress_bar(scenario: Scenario, *, enabled: bool) -> Any:
+def progress_bar(scenario: Scenario, *, enabled: bool) -> Any:
     if not enabled:
         return None
     from tqdm import tqdm

@@ -93,7 +93,7 @@ def test_rollout_seed_rejects_bad_index(index):
 
 def test_rollout_row_is_a_single_run_with_the_rollout_seed(reference: Path, tmp_path: Path):
     seed = rollout_seed(tiny().seed, 2)
-    single = sim.run(tiny(seed=seed), tmp_path, progress=False, figures=False).summary
+    single = sim.run(tiny(seed=seed), tmp_path, progress=False).summary
     row = read_batch(reference).iloc[2]
     assert row["seed"] == seed
     for key in ("t_end_s", "altitude_change_m", "energy_change_m", "mean_reward_mps", "mean_abs_mu_deg"):

@@ -34,6 +34,7 @@ from soarlab.convergence import (
     write_theta_like,
 )
 from soarlab.errors import ParameterError
+from soarlab.report.model_figures import convergence_plot
 
 TAU_S = 8.0
 H_S = 0.1
@@ -174,7 +175,15 @@ def test_theta_written_like_a_template_loads_as_a_warm_start(tmp_path: Path):
 
 def test_chain_warm_starts_each_scenario_from_the_previous_estimate(tmp_path: Path):
     tiny = ["timing.control_dt_s=0.01", "duration_s=1.5", "logging.theta_rate_hz=10"]
-    result = run_chain(["still_air", "thermal_birth"], tmp_path, 2, overrides=tiny, workers=1, tail_s=0.5)
+    result = run_chain(
+        ["still_air", "thermal_birth"],
+        tmp_path,
+        2,
+        overrides=tiny,
+        workers=1,
+        tail_s=0.5,
+        draw=convergence_plot,
+    )
     first, second = result.steps
     assert first.warm_start is None
     assert second.warm_start == first.theta_opt_hat_path.resolve()
@@ -206,6 +215,7 @@ def test_chain_warm_starts_each_scenario_from_the_previous_estimate(tmp_path: Pa
     assert "Warm starts: still_air -> thermal_birth" in result.statement
     # Re-running analyses again without flying anything.
     again = run_chain(["still_air", "thermal_birth"], tmp_path, 2, overrides=tiny, workers=1, tail_s=0.5)
+    assert again.figure_path is None  # nothing drawn unless asked: drawing is the reports' job
     np.testing.assert_array_equal(again.steps[1].convergence.mean, second.convergence.mean)
 
 

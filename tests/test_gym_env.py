@@ -113,7 +113,7 @@ def test_zero_action_flight_equals_soarlab_run_of_the_straight_baseline(tmp_path
     """The straight baseline commands (alpha_policy, beta = 0, mu = 0) every period; so does action 4
     (no increment) from a level start: the logged final state of `soarlab run` must match exactly."""
     scenario = load_scenario("scenarios/baseline_straight.yaml", ["duration_s=0.5"])
-    sim.run(scenario, tmp_path, progress=False, figures=False)
+    sim.run(scenario, tmp_path, progress=False)
     last = runs.read_trajectory(tmp_path).iloc[-1]
     env = SoaringEnv(scenario, decision_steps=50)
     env.reset()

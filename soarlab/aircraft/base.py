@@ -154,13 +154,42 @@ def point_wind(wind: WindField) -> Callable[[float, float, float, float], tuple[
 
 
 @runtime_checkable
+class FlyableRange(Protocol):
+    """What the loop needs of an airframe: its name and the air-relative alpha range it flies in (a
+    backend ends a flight with status STALL outside it)."""
+
+    name: str
+    alpha_min_rad: float
+    alpha_max_rad: float
+
+
+@runtime_checkable
 class Aircraft(Protocol):
     """An aircraft backend. The wind field is given at construction; the backend asks it for the
-    wind at its own position. After a step whose state has ``status.ended``, further steps raise."""
+    wind at its own position. After a step whose state has ``status.ended``, further steps raise.
+
+    Besides ``reset`` and ``step``, what the loop uses: ``airframe``, the flyable range the scenario's
+    alphas are checked against (None for a backend without one); ``log_fields``, the backend's own
+    columns of the trajectory log (the same keys at every step; none is ``{}``); ``close``, to release
+    what the backend holds (a no-op for most)."""
+
+    airframe: FlyableRange | None
 
     def reset(self, initial: InitialState) -> AircraftState: ...
 
     def step(self, command: Command, dt_s: float) -> AircraftState: ...
+
+    def log_fields(self) -> dict[str, float]: ...
+
+    def close(self) -> None: ...
+
+
+def missing_members(obj: object, protocol: type) -> list[str]:
+    """The members of ``protocol`` (its methods and annotated attributes) that ``obj`` does not have:
+    what the registries check a plug-in against, so that the loop never has to probe."""
+    names = [name for name in vars(protocol) if not name.startswith("_")]
+    names += list(vars(protocol).get("__annotations__", {}))
+    return sorted({name for name in names if not hasattr(obj, name)})
 
 
 class CalmAir:

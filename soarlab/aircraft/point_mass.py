@@ -274,6 +274,13 @@ class PointMassGlider:
         self._k_angles: tuple[float, float, float] | None = None
         self._k_now: tuple[float, ...] | None = None
 
+    def log_fields(self) -> dict[str, float]:
+        """The point mass logs nothing beyond its AircraftState."""
+        return {}
+
+    def close(self) -> None:
+        """Nothing to release."""
+
     def reset(self, initial: InitialState) -> AircraftState:
         """Start a flight. ``initial.alpha_rad`` None means the airframe's best-glide alpha."""
         alpha = self.airframe.best_glide_alpha_rad() if initial.alpha_rad is None else initial.alpha_rad

@@ -11,7 +11,7 @@ import importlib
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from soarlab.aircraft.base import Aircraft, WindField
+from soarlab.aircraft.base import Aircraft, WindField, missing_members
 from soarlab.errors import ParameterError
 
 # name -> ("module:function", default airframe). The function has the signature
@@ -40,7 +40,14 @@ def build_aircraft(
     target, default = _entry(backend)
     module_name, function_name = target.split(":")
     factory: Callable[..., Aircraft] = getattr(importlib.import_module(module_name), function_name)
-    return factory(airframe or default, wind, dict(options or {}))
+    aircraft = factory(airframe or default, wind, dict(options or {}))
+    missing = missing_members(aircraft, Aircraft)
+    if missing:
+        raise ParameterError(
+            f"backend {backend!r}: {type(aircraft).__name__} lacks {', '.join(missing)} of the Aircraft "
+            "interface (soarlab.aircraft.base)"
+        )
+    return aircraft
 
 
 def _entry(backend: str) -> tuple[str, str]:

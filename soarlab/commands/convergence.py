@@ -67,6 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     from soarlab.batch import format_summary
     from soarlab.convergence import run_chain
+    from soarlab.report.model_figures import convergence_plot
 
     names = [name.strip() for name in args.scenarios.split(",") if name.strip()]
     result = run_chain(
@@ -82,6 +83,7 @@ def handle(args: argparse.Namespace) -> int:
         fraction=args.fraction,
         keep_logs=args.keep_logs,
         progress=args.progress or sys.stderr.isatty(),
+        draw=convergence_plot,
         on_batch=lambda batch: print(format_summary(batch), flush=True),
     )
     print("soarlab convergence:")

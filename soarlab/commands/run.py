@@ -33,7 +33,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="reference",
         help="reference (default): the readable simulation loop, soarlab.sim; fast: the compiled engine "
         "soarlab.batch and sweep use, the same run directory bit for bit and 30-80x faster after a "
-        "one-off compilation of about 40 s (the Q-learner only; it says when it cannot fly a scenario)",
+        "one-off compilation of about 40 s (every built-in controller, both backends; it says when it "
+        "cannot fly a scenario)",
     )
     add_scenario_arguments(parser)
     parser.add_argument(
@@ -65,7 +66,7 @@ def handle(args: argparse.Namespace) -> int:
     )
     run_dir = runs.prepare_run_dir(args.out, name)
     progress = not args.no_progress and sys.stderr.isatty()
-    figures = False if args.no_figures else None
+    figures = scenario.logging.figures and not args.no_figures
     if args.engine == "fast":
         kernel_cache.prepare_fast_engine("soarlab run", [scenario])
     else:
@@ -73,18 +74,29 @@ def handle(args: argparse.Namespace) -> int:
     with runs.manifest_watchdog(run_dir):
         try:
             if args.engine == "fast":
-                summary = fast.run(scenario, run_dir, figures=figures, progress=progress)
+                summary = fast.run(scenario, run_dir, progress=progress)
             else:
-                summary = sim.run(
-                    scenario, run_dir, progress=progress, figures=figures, flight=flight
-                ).summary
+                summary = sim.run(scenario, run_dir, progress=progress, flight=flight).summary
         except BaseException as error:
             runs.mark_ended(run_dir, runs.end_reason(error))  # for an engine that did not say so itself
             raise
+    if figures:
+        draw_run_figures(run_dir, scenario, flight.learner)
     print(format_summary(scenario, summary, run_dir))
     if args.engine == "reference" and unsupported is None and summary["wall_time_s"] > TIP_AFTER_S:
         print("  tip           --engine fast flies this scenario to the same bits in a fraction of the time")
     return 0
+
+
+def draw_run_figures(run_dir, scenario, learner) -> None:
+    """The run's figures (``report.run_figures``), normalised by the learner's own observation scales."""
+    from soarlab.control.q_learning import QLearningController
+    from soarlab.report.run_figures import write_run_figures
+
+    if isinstance(learner, QLearningController):
+        write_run_figures(run_dir, scenario, scales=learner.config.scales(), reading=learner.reading)
+    else:
+        write_run_figures(run_dir, scenario)
 
 
 def format_summary(scenario, s: dict, run_dir) -> str:

@@ -20,6 +20,9 @@ With ``r`` the horizontal distance from the centre:
 from __future__ import annotations
 
 import math
+from pathlib import Path
+
+import numpy as np
 
 from soarlab.aircraft.base import AircraftState, Command
 from soarlab.aircraft.kinematics import wrap_angle_rad
@@ -69,7 +72,7 @@ class ArenaGuard:
                 f"heading_tolerance_rad: must be in (0, pi/2), got {heading_tolerance_rad!r}"
             )
         if alpha_policy is None:
-            alpha_policy = getattr(inner, "alpha_policy", None)
+            alpha_policy = inner.alpha_policy
             if alpha_policy is None:
                 raise ParameterError(
                     f"alpha_policy: required, the inner controller {type(inner).__name__} has none to share"
@@ -92,6 +95,14 @@ class ArenaGuard:
     def active(self) -> bool:
         """Whether the guard is flying (the inner controller paused)."""
         return self._active
+
+    @property
+    def theta(self) -> np.ndarray | None:
+        """The inner controller's (the guard learns nothing of its own)."""
+        return self.inner.theta
+
+    def save_theta(self, path: str | Path) -> None:
+        self.inner.save_theta(path)
 
     def reset(self, state: AircraftState) -> Command:
         self._active = False

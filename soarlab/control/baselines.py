@@ -19,12 +19,13 @@ from dataclasses import dataclass
 
 from soarlab.aircraft.base import AircraftState, Command
 from soarlab.control.alpha import AlphaPolicy
+from soarlab.control.base import NoTheta
 from soarlab.errors import ParameterError, check_finite, check_positive
 from soarlab.numerics import kernel
 from soarlab.units import RAD_PER_DEG
 
 
-class Straight:
+class Straight(NoTheta):
     """``mu = beta = 0``."""
 
     def __init__(self, *, alpha_policy: AlphaPolicy) -> None:
@@ -59,7 +60,7 @@ class FixedBankConfig:
         object.__setattr__(self, "bank_deg", check_bank_deg("bank_deg", self.bank_deg))
 
 
-class FixedBank:
+class FixedBank(NoTheta):
     """``mu = bank``, ``beta = 0`` at every step."""
 
     def __init__(self, config: FixedBankConfig, *, alpha_policy: AlphaPolicy) -> None:
@@ -110,7 +111,7 @@ class ClimbRuleConfig:
         check_positive("bank_rate_dps", self.bank_rate_dps)
 
 
-class ClimbRule:
+class ClimbRule(NoTheta):
     """Bank while the smoothed climb rate exceeds a threshold, else level; rate-limited bank."""
 
     def __init__(self, config: ClimbRuleConfig, *, alpha_policy: AlphaPolicy, control_dt_s: float) -> None:

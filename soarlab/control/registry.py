@@ -22,6 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from soarlab.aircraft.base import missing_members
 from soarlab.control.alpha import AirRelativeAlpha, AlphaPolicy, ConstantAlpha, GammadotDamping
 from soarlab.control.base import Controller
 from soarlab.control.baselines import ClimbRule, ClimbRuleConfig, FixedBank, FixedBankConfig, Straight
@@ -74,9 +75,19 @@ def build_controller(
                 damping_gain_s=alpha_damping_gain_s,
                 authority_rad=alpha_authority_rad,
             )
-        return factory(dict(params or {}), alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s)
+        controller = factory(
+            dict(params or {}), alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s
+        )
     except ParameterError as error:
         raise ParameterError(f"controller {name!r}: {error}") from None
+    missing = missing_members(controller, Controller)
+    if missing:
+        raise ParameterError(
+            f"controller {name!r}: {type(controller).__name__} lacks {', '.join(missing)} of the "
+            "Controller interface (soarlab.control.base; a controller that learns nothing can inherit "
+            "NoTheta)"
+        )
+    return controller
 
 
 def build_alpha_policy(

@@ -182,22 +182,19 @@ def fly_one(scenario: Scenario, **options: Any) -> FastResult:
     return result
 
 
-def run(
-    scenario: Scenario, out_dir: Path, *, figures: bool | None = None, progress: bool = False
-) -> dict[str, Any]:
-    """``soarlab.sim.run`` on the fast engine: write the run directory ``out_dir`` (figures as ``sim.run``
-    decides them: ``figures`` or else the scenario's ``logging.figures``; a progress bar with
+def run(scenario: Scenario, out_dir: Path, *, progress: bool = False) -> dict[str, Any]:
+    """``soarlab.sim.run`` on the fast engine: write the run directory ``out_dir`` (a progress bar with
     ``progress``) and return the summary. Ctrl-C leaves readable logs and an incomplete manifest."""
-    bar = sim._progress_bar(scenario, enabled=progress)
+    bar = sim.progress_bar(scenario, enabled=progress)
     try:
-        result = fly([scenario], out_dirs=[Path(out_dir)], parallel=False, on_progress=sim._advance(bar))[0]
+        result = fly([scenario], out_dirs=[Path(out_dir)], parallel=False, on_progress=sim.progress_to(bar))[
+            0
+        ]
     finally:
         if bar is not None:
             bar.close()
     if result.error:
         raise SoarlabError(f"error: {result.error}")
-    if scenario.logging.figures if figures is None else figures:
-        sim.write_figures(Path(out_dir), sim.build(scenario))
     return result.summary
 
 
@@ -230,7 +227,7 @@ class _Rollout:
         self.flight = sim.build(scenario)
         self.field: ThermalField = self.flight.field
         self.learner = self.flight.learner
-        self.recorder = sim._Recorder(self.flight, None)
+        self.recorder = sim.Recorder(self.flight, None)
         self.jsbsim = scenario.backend == "jsbsim"
         columns = sim.STATE_COLUMNS + sim.COMMAND_COLUMNS + self.recorder.controller_keys
         self.width = len(trajectory_columns(scenario.controller.type))

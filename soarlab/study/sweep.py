@@ -186,7 +186,7 @@ def _fly_reference(index: int, scenario: Scenario, t_death_s: float) -> dict[str
     try:
         error, status = "", "flying"
         try:
-            result = sim.run(scenario, tmp, progress=False, figures=False)
+            result = sim.run(scenario, tmp, progress=False)
             status = result.outcome.status.value
         except SoarlabError as failure:
             error = str(failure)

@@ -41,14 +41,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 """Each layer's module prefixes; a module belongs to the layer of its longest matching prefix. Scenarios
 sit above the models because validating one asks the models' registries for their names."""
 
-KNOWN_UPWARD: frozenset[str] = frozenset(
-    {
-        # A study draws its figure: the command should, once the study has written its files.
-        "soarlab.convergence imports soarlab.report.model_figures",
-        # sim.run draws the run's figures: the command should, once the run directory is complete.
-        "soarlab.sim imports soarlab.report.figures",
-    }
-)
+KNOWN_UPWARD: frozenset[str] = frozenset()
 """Upward imports that exist and are to go; the test fails on any other, and on one of these once it has
 gone (so that the list only shrinks)."""
 

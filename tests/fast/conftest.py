@@ -27,7 +27,7 @@ def scenario(name: str, *overrides: str, **shortcuts):
 def reference_run(flown, out_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """The reference loop's trajectory, theta log and summary for ``flown``."""
     out_dir.mkdir(parents=True)
-    sim.run(flown, out_dir, progress=False, figures=False)
+    sim.run(flown, out_dir, progress=False)
     return runs.read_trajectory(out_dir), runs.read_table(out_dir, "theta"), runs.read_summary(out_dir)
 
 

@@ -38,8 +38,8 @@ def test_a_baseline_flies_the_same_run_directory_on_both_engines(lab, tmp_path, 
     flown = lab.scenario("thermal_birth", "duration_s=30", *CASES[name], backend=backend)  # last one wins
     reference, compiled = tmp_path / "reference", tmp_path / "fast"
     reference.mkdir()
-    sim.run(flown, reference, progress=False, figures=False)
-    fast.run(flown, compiled, figures=False)
+    sim.run(flown, reference, progress=False)
+    fast.run(flown, compiled)
     assert sorted(p.name for p in compiled.iterdir()) == sorted(p.name for p in reference.iterdir())
     assert not (compiled / "theta_final.json").exists()
     for table in ("trajectory", "thermals"):

@@ -15,8 +15,8 @@ def test_a_bell_thermal_flies_the_same_run_directory_on_both_engines(lab, tmp_pa
     flown = lab.scenario("bell_thermal", "duration_s=20", backend=backend)
     reference, compiled = tmp_path / "reference", tmp_path / "fast"
     reference.mkdir()
-    sim.run(flown, reference, progress=False, figures=False)
-    fast.run(flown, compiled, figures=False)
+    sim.run(flown, reference, progress=False)
+    fast.run(flown, compiled)
     for table in ("trajectory", "thermals"):
         pd.testing.assert_frame_equal(
             runs.read_table(reference, table), runs.read_table(compiled, table), check_exact=True
@@ -33,7 +33,7 @@ def test_circling_the_bell_climbs_within_what_the_air_gives(lab, tmp_path):
     and never faster than the strongest air anywhere, W - S = 2.5 m/s (a glider sinks in still air)."""
     flown = lab.scenario("bell_thermal", "duration_s=60", "atmosphere.noise.vertical_std_mps=0")
     out = tmp_path / "run"
-    fast.run(flown, out, figures=False)
+    fast.run(flown, out)
     traj = runs.read_trajectory(out)
     assert traj["wind_up_mps"].max() <= 3.0 - 0.5
     gain_mps = (traj["energy_height_m"].iloc[-1] - traj["energy_height_m"].iloc[0]) / traj["t_s"].iloc[-1]

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from soarlab import batch, fast, runs, sim
+from soarlab.control import registry
 from soarlab.errors import ParameterError
 from soarlab.fast import engine
 from soarlab.fast.layout import LANE_COLUMNS, T_BIRTH, T_DEATH, VX, XA, YA
@@ -45,8 +46,8 @@ def test_a_fast_run_directory_is_a_reference_run_directory(lab, tmp_path):
     flown = lab.scenario("thermal_birth", "duration_s=2", "logging.theta_rate_hz=20")
     ref, new = tmp_path / "ref", tmp_path / "fast"
     ref.mkdir()
-    summary = fast.run(flown, new, figures=False)
-    sim.run(flown, ref, progress=False, figures=False)
+    summary = fast.run(flown, new)
+    sim.run(flown, ref, progress=False)
     for table in ("trajectory", "thermals", "theta"):
         expected, actual = runs.read_table(ref, table), runs.read_table(new, table)
         assert max(lab.deviations(expected, actual).values()) <= lab.TOLERANCE, table
@@ -74,16 +75,21 @@ def test_the_batch_row_is_the_reference_row(lab, tmp_path):
     lab.assert_same_summary(expected, actual)
 
 
-def test_scenarios_it_does_not_cover_are_refused_by_name(lab):
-    traces = lab.scenario("thermal_birth", "controller={type: qlambda}")
+def test_scenarios_it_does_not_cover_are_refused_by_name(lab, monkeypatch):
+    """Every built-in controller has kernels; one registered from outside (here the straight baseline's
+    builder under another name) does not, and the engine says so rather than fly something else."""
+    monkeypatch.setitem(registry.CONTROLLERS, "level", registry.CONTROLLERS["straight"])
+    plug_in = lab.scenario("thermal_birth", "controller={type: level}")
+    for name in registry.CONTROLLERS:
+        if name != "level":
+            assert (
+                fast.unsupported_reason(lab.scenario("thermal_birth", f"controller={{type: {name}}}")) is None
+            )
     assert fast.unsupported_reason(lab.scenario("thermal_birth", backend="jsbsim")) is None
-    assert fast.unsupported_reason(lab.scenario("baseline_climb_rule")) is None
-    assert "qlambda" in fast.unsupported_reason(traces)
-    assert fast.unsupported_reason(lab.scenario("still_air")) is None
-    refusal = "fast engine: cannot fly scenario 'thermal_birth': controller 'qlambda' "
-    refusal += "(the fast engine flies qlearning, straight, fixed_bank, climb_rule)"
+    refusal = "fast engine: cannot fly scenario 'thermal_birth': controller 'level' "
+    refusal += "(the fast engine flies qlearning, straight, fixed_bank, climb_rule, qlambda)"
     with pytest.raises(ParameterError, match=re.escape(refusal)):
-        fast.fly([traces])
+        fast.fly([plug_in])
 
 
 def test_bad_arguments_are_refused(lab):

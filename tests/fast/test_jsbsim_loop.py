@@ -27,7 +27,7 @@ def _reference(flown, out_dir):
     """``sim.run``; the SoarlabError that ends a failing flight, if any."""
     out_dir.mkdir(parents=True)
     try:
-        sim.run(flown, out_dir, progress=False, figures=False)
+        sim.run(flown, out_dir, progress=False)
     except SoarlabError as error:
         return error
     return None

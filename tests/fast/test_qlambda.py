@@ -23,8 +23,8 @@ def test_qlambda_flies_the_same_run_directory_on_both_engines(lab, tmp_path, bac
     flown = lab.scenario("thermal_birth", "duration_s=20", QLAMBDA, "arena.radius_m=160", backend=backend)
     reference, compiled = tmp_path / "reference", tmp_path / "fast"
     reference.mkdir()
-    sim.run(flown, reference, progress=False, figures=False)
-    fast.run(flown, compiled, figures=False)
+    sim.run(flown, reference, progress=False)
+    fast.run(flown, compiled)
     assert sorted(p.name for p in compiled.iterdir()) == sorted(p.name for p in reference.iterdir())
     for table in ("trajectory", "thermals", "theta"):
         pd.testing.assert_frame_equal(

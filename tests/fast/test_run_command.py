@@ -11,6 +11,7 @@ import pytest
 
 from soarlab import fast, runs
 from soarlab.cli import main
+from soarlab.control import registry
 from soarlab.fast.engine import DEFAULT_CHUNK_STEPS
 
 SCENARIOS = Path(__file__).parents[2] / "scenarios"
@@ -41,12 +42,13 @@ def test_the_fast_engine_writes_the_reference_run_directory(tmp_path, capsys):
     assert printed.count(f"change {expected['altitude_change_m']:+.1f} m") == 2  # both summaries
 
 
-def test_a_scenario_the_fast_engine_cannot_fly_is_refused_before_writing(tmp_path, capsys):
-    code, out = _run(tmp_path, "thermal_birth", "fast", "duration_s=1", "controller={type: qlambda}")
+def test_a_scenario_the_fast_engine_cannot_fly_is_refused_before_writing(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(registry.CONTROLLERS, "level", registry.CONTROLLERS["straight"])
+    code, out = _run(tmp_path, "thermal_birth", "fast", "duration_s=1", "controller={type: level}")
     assert code == 2
     assert (
-        "--engine fast: cannot fly scenario 'thermal_birth': controller 'qlambda' (the fast engine "
-        "flies qlearning, straight, fixed_bank, climb_rule); use --engine reference"
+        "--engine fast: cannot fly scenario 'thermal_birth': controller 'level' (the fast engine "
+        "flies qlearning, straight, fixed_bank, climb_rule, qlambda); use --engine reference"
     ) in capsys.readouterr().err
     assert not out.exists()
 
@@ -103,8 +105,8 @@ def test_the_progress_bar_stops_at_its_total():
             self.n += delta
 
     bar = Bar()
-    advance = sim._advance(bar)
+    advance = sim.progress_to(bar)
     for t_s in (40.0, 99.0, 100.00000000011):
         advance(t_s)
     assert bar.n == 100.0
-    assert sim._advance(None) is None
+    assert sim.progress_to(None) is None

@@ -11,6 +11,7 @@ import pytest
 from soarlab import runs
 from soarlab.convergence import run_chain
 from soarlab.report.export import export_chain
+from soarlab.report.model_figures import convergence_plot
 
 TINY = ("duration_s=1", "timing.control_dt_s=0.01", "logging.theta_rate_hz=10", "logging.figures=false")
 
@@ -18,7 +19,9 @@ TINY = ("duration_s=1", "timing.control_dt_s=0.01", "logging.theta_rate_hz=10", 
 @pytest.fixture(scope="module")
 def chain(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("chain")
-    run_chain(["still_air", "thermal_death"], out, 2, overrides=TINY, workers=1, tail_s=0.5)
+    run_chain(
+        ["still_air", "thermal_death"], out, 2, overrides=TINY, workers=1, tail_s=0.5, draw=convergence_plot
+    )
     return out
 
 

@@ -161,7 +161,7 @@ def fly_fuzzed(raw: dict[str, Any], out: Path) -> None:
     except SoarlabError:
         reject()
     started = time.perf_counter()
-    result = sim.run(scenario, out, progress=False, figures=False, flight=flight)
+    result = sim.run(scenario, out, progress=False, flight=flight)
     assert time.perf_counter() - started < MAX_WALL_S
     manifest = runs.read_manifest(out)
     assert (manifest["status"], manifest["reason"]) == ("complete", "")

@@ -143,7 +143,7 @@ def test_a_start_stalled_by_the_wind_ends_at_t0_like_any_stall(workdir: Path, ca
 def test_sim_fly_returns_the_ended_start_without_stepping():
     scenario = load_scenario(THERMAL_BIRTH, ["initial.alpha_deg=11.5", "atmosphere.wind_mps.up_mps=1"])
     flight = sim.build(scenario)
-    outcome = sim.fly(flight, sim._Recorder(flight, None))
+    outcome = sim.fly(flight, sim.Recorder(flight, None))
     assert (outcome.status, outcome.t_end_s, outcome.steps, outcome.interrupted) == (
         FlightStatus.STALL,
         0.0,

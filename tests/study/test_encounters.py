@@ -94,7 +94,7 @@ def test_a_chain_warm_starts_each_encounter_from_the_last_final_theta(tmp_path):
         cold2 = rollout_scenario(base, training_index(c, 1))
         encounter2 = with_warm_start(cold2, chains.paths[1][c])
         (tmp_path / f"ref{c}").mkdir()
-        sim.run(encounter2, tmp_path / f"ref{c}", progress=False, figures=False)
+        sim.run(encounter2, tmp_path / f"ref{c}", progress=False)
         reference = load_theta(tmp_path / f"ref{c}" / "theta_final.json", reading=name, scales=scales)
         np.testing.assert_allclose(theta2, reference, rtol=0, atol=TOLERANCE)
         cold = engine.fly([cold2], parallel=False)[0].theta_final

@@ -755,6 +755,9 @@ class JSBSimGlider:
         self._work[TARGET] = math.nan if target is None else target
         self._work[INTEGRAL + 0] = 0.0  # the airspeed loop: the first of the four
 
+    def close(self) -> None:
+        """Nothing to release by hand: the FDM is freed with the object."""
+
     def log_fields(self) -> dict[str, float]:
         """What the loops track beyond the AircraftState (whose ``alpha_air_rad``/``beta_air_rad`` are
         the measured vane angles): the air-relative bank, the tracking errors (the command, shifted to
