@@ -146,7 +146,7 @@ def reference_loop(duration_s: float, backend: str | None = None) -> Callable[[]
 
     def work() -> int:
         flight = sim.build(flown)
-        return sim.fly(flight, sim._Recorder(flight, None)).steps
+        return sim.fly(flight, sim.Recorder(flight, None)).steps
 
     return work
 
@@ -233,7 +233,7 @@ def fast_rss_command(duration_s: float, out_dir: Path) -> list[str]:
         "from soarlab.scenario import load_scenario\n"
         f"overrides = {['logging.figures=false', f'duration_s={duration_s}', *DEFAULT_LOGGING]!r}\n"
         "s = load_scenario(Path('scenarios/long_flight.yaml'), overrides)\n"
-        "fast.run(s, Path(sys.argv[1]), figures=False)\n"
+        "fast.run(s, Path(sys.argv[1]))\n"
     )
     return [sys.executable, "-c", code, str(out_dir)]
 

@@ -8,9 +8,7 @@ import sys
 
 from soarlab.commands._common import add_scenario_arguments, build_from_args, guarded
 
-ENGINES = ("reference", "fast")
-TIP_AFTER_S = 10.0
-"""A reference run longer than this (wall clock) that the fast engine could fly ends with a tip."""
+ENGINES = ("auto", "fast", "reference")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,11 +28,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--engine",
         choices=ENGINES,
-        default="reference",
-        help="reference (default): the readable simulation loop, soarlab.sim; fast: the compiled engine "
-        "soarlab.batch and sweep use, the same run directory bit for bit and 30-80x faster after a "
-        "one-off compilation of about 40 s (every built-in controller, both backends; it says when it "
-        "cannot fly a scenario)",
+        default="auto",
+        help="auto (default): the compiled engine when it can fly the scenario, else the reference loop; "
+        "fast: the compiled engine that batch, sweep and compare use (every built-in backend, controller "
+        "and thermal model; 30-80x faster after a one-off compilation of about 1 min); reference: the "
+        "readable loop over the interfaces (soarlab.sim), which also flies plug-ins. Both write the "
+        "same run directory bit for bit.",
     )
     add_scenario_arguments(parser)
     parser.add_argument(
@@ -61,19 +60,20 @@ def handle(args: argparse.Namespace) -> int:
         raise ParameterError(
             f"--engine fast: cannot fly scenario {scenario.id!r}: {unsupported}; use --engine reference"
         )
+    engine = ("fast" if unsupported is None else "reference") if args.engine == "auto" else args.engine
     name = runs.run_dir_name(
         scenario.id, scenario.backend, scenario.controller.type, scenario.seed, args.overrides or ()
     )
     run_dir = runs.prepare_run_dir(args.out, name)
     progress = not args.no_progress and sys.stderr.isatty()
     figures = scenario.logging.figures and not args.no_figures
-    if args.engine == "fast":
+    if engine == "fast":
         kernel_cache.prepare_fast_engine("soarlab run", [scenario])
     else:
         kernel_cache.announce("soarlab run", kernel_cache.modules_for(scenario.backend, fast=False))
     with runs.manifest_watchdog(run_dir):
         try:
-            if args.engine == "fast":
+            if engine == "fast":
                 summary = fast.run(scenario, run_dir, progress=progress)
             else:
                 summary = sim.run(scenario, run_dir, progress=progress, flight=flight).summary
@@ -83,8 +83,6 @@ def handle(args: argparse.Namespace) -> int:
     if figures:
         draw_run_figures(run_dir, scenario, flight.learner)
     print(format_summary(scenario, summary, run_dir))
-    if args.engine == "reference" and unsupported is None and summary["wall_time_s"] > TIP_AFTER_S:
-        print("  tip           --engine fast flies this scenario to the same bits in a fraction of the time")
     return 0
 
 

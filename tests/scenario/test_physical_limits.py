@@ -178,7 +178,8 @@ def test_an_error_mid_flight_is_reported_once_on_the_command_line(workdir: Path,
 
     monkeypatch.setattr(sim, "build", build)
     out = workdir / "run"
-    assert run(capsys, THERMAL_BIRTH, out) == (2, "", "soarlab run: error: sensor failed\n")
+    expected = (2, "", "soarlab run: error: sensor failed\n")  # the readable loop over the interfaces
+    assert run(capsys, THERMAL_BIRTH, out, "--engine", "reference") == expected
     manifest = runs.read_manifest(out)
     assert (manifest["status"], manifest["reason"]) == ("incomplete", "error: sensor failed")
 
