@@ -31,7 +31,7 @@ from soarlab.aircraft.base import FlightStatus
 from soarlab.aircraft.kinematics import wrap_angle_rad
 from soarlab.aircraft.point_mass import PointMassGlider
 from soarlab.atmosphere.field import NOISE_BLOCK, Thermal, ThermalField
-from soarlab.atmosphere.lanes import lane_rows
+from soarlab.atmosphere.lanes import ACTING_ROWS, LANE_COLUMNS, lane_rows
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
 from soarlab.control.features import READINGS, norm
@@ -41,10 +41,8 @@ from soarlab.errors import ParameterError, SoarlabError
 from soarlab.fast import jsbsim_loop, kernels
 from soarlab.fast.coverage import unsupported_reason
 from soarlab.fast.layout import (
-    ACTING_ROWS,
     CONTROLLERS,
     ERRORS,
-    LANE_COLUMNS,
     N_COLUMNS,
     N_FEATURES,
     PARAMS,
@@ -552,7 +550,7 @@ def _lanes(field: ThermalField, t_end_s: float) -> list[list[Thermal]]:
 
 
 def _lane_table(lanes: list[list[Thermal]]) -> np.ndarray:
-    """Lanes as an array (lanes, generations + 1, ``layout.LANE_COLUMNS``) of ``lanes.lane_rows``, as
+    """Lanes as an array (lanes, generations + 1, ``lanes.LANE_COLUMNS``) of ``lanes.lane_rows``, as
     the readable field's windows hold them. The extra generation, never born (birth and death at
     +inf), ends every lane (``lanes.refresh_lanes``)."""
     thermals = [thermal for lane in lanes for thermal in lane]

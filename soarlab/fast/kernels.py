@@ -3,22 +3,24 @@
 The formulas are not here: each is a kernel of its model's module, called here and by the readable
 objects alike, so both paths give the same bits by construction:
 
-- the field: ``allen.height_terms``, ``allen.contribution``, ``allen.environment_sink`` and
-  ``lifecycle.point_life`` (MODELS.md §1-2), over the thermals as *lanes* (below);
+- the field: ``lanes.refresh_lanes`` and ``lanes.life_all`` over the thermals as *lanes* (below), then
+  the thermal model's blend, ``registry.vertical_lanes`` (MODELS.md §1-2; ``atmosphere/``);
 - the point mass: ``point_mass.rates``, ``point_mass.trig``, ``point_mass.isa_density_kgpm3``,
   ``point_mass.flight_status_code`` (MODELS.md §3), stepped by ``integrators.stage_state`` and
   ``integrators.rk4_state``;
-- the learner: ``features.observe_features``, ``features.q_values``, ``features.td_step``,
-  ``features.first_max``, ``features.greedy_action`` (MODELS.md §4).
+- the learner: ``features.observe_features``, ``features.q_values``, ``features.td_error``,
+  ``features.td_step`` (``trace_step`` for Q(lambda)), ``features.first_max``,
+  ``features.greedy_action`` (MODELS.md §4).
 
 What is here is the engine's state keeping: the roll-out's record (``layout.ROLLOUT``), the lanes, the
 learner's and the guard's bookkeeping, the log rows, and ``_advance``, the control loop (physics
 substeps, then the controller, then the log) for one roll-out.
 
 Thermals come as *lanes*: one per scripted thermal, one per random slot, each a list of generations
-(``layout.LANE_COLUMNS``) with a pointer to the current one. Times only grow within a flight, so the
-pointers only move forward. Noise comes as the rows of the field's own noise blocks that the current
-chunk of steps can reach; exploration uniforms as the next values of the learner's own Generator.
+(``atmosphere.lanes.LANE_COLUMNS``) with a pointer to the current one. Times only grow within a
+flight, so the pointers only move forward. Noise comes as the rows of the field's own noise blocks
+that the current chunk of steps can reach; exploration uniforms as the next values of the learner's
+own Generator.
 Division by zero gives IEEE infinities (numpy's error model); the flight-end checks catch them.
 """
 
@@ -638,8 +640,8 @@ def _advance(
 ) -> None:  # fmt: skip
     """``sim.fly`` for one roll-out, for up to ``n_chunk`` control steps (the first call also resets).
 
-    ``acting`` (``layout.ACTING_ROWS`` x lanes, see ``_vertical_mps``), ``F`` (9 x 15), ``q`` (9) and
-    ``eff`` (6) are scratch.
+    ``acting`` (``atmosphere.lanes.ACTING_ROWS`` x lanes, see ``_vertical_mps``), ``F`` (9 x 15),
+    ``q`` (9) and ``eff`` (6) are scratch.
     """
     if not s.started:
         s.started = 1
