@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from soarlab.aircraft.airframes import BeelerAirframe, get_airframe
+from soarlab.aircraft.airframes import BeelerAirframe, drag_polar, get_airframe
 from soarlab.aircraft.base import (
     FLYING_CODE,
     GROUND_CONTACT_CODE,
@@ -162,8 +162,7 @@ def rates(
 
     CL = CLa * (alpha_w - alpha0)
     CC = CCb * beta_w
-    excess = CL - CLmin
-    CD = CD0 + CdL * excess * excess + k * (CL * CL + CC * CC * S_SV)
+    CD = drag_polar(CL, CC, CD0, CdL, CLmin, k, S_SV)
     qS = 0.5 * rho * A * A * S
     L, C, D = qS * CL, qS * CC, qS * CD
 
