@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from soarlab.aircraft.base import Aircraft, AircraftState, Command, FlightStatus, FlyableRange, InitialState
 from soarlab.aircraft.registry import build_aircraft
@@ -22,6 +22,9 @@ from soarlab.control.registry import build_controller
 from soarlab.errors import ParameterError, SoarlabError
 from soarlab.scenario.schema import Scenario
 from soarlab.seeding import generator, seed_sequence
+
+if TYPE_CHECKING:
+    from soarlab.atmosphere.field import ThermalField
 
 STATE_COLUMNS = tuple(name for name in AircraftState._fields if name != "status")
 COMMAND_COLUMNS = ("cmd_alpha_rad", "cmd_beta_rad", "cmd_mu_rad")
@@ -33,7 +36,7 @@ class Flight:
     """The objects one scenario builds."""
 
     scenario: Scenario
-    field: Any
+    field: ThermalField
     aircraft: Aircraft
     controller: ArenaGuard
     initial: InitialState
@@ -52,7 +55,7 @@ class FlightOutcome:
     interrupted: str = ""
 
 
-def build_field(scenario: Scenario) -> Any:
+def build_field(scenario: Scenario) -> ThermalField:
     from soarlab.atmosphere.field import ThermalField
 
     return ThermalField.from_config(

@@ -104,6 +104,9 @@ class ArenaGuard:
     def save_theta(self, path: str | Path) -> None:
         self.inner.save_theta(path)
 
+    def load_theta(self, path: str | Path) -> None:
+        self.inner.load_theta(path)
+
     def reset(self, state: AircraftState) -> Command:
         self._active = False
         command = self.inner.reset(state)

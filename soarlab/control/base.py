@@ -29,12 +29,18 @@ class NoTheta:
 
         raise ParameterError(f"{type(self).__name__}: has no theta to save")
 
+    def load_theta(self, path: str | Path) -> None:
+        from soarlab.errors import ParameterError
+
+        raise ParameterError(f"controller.warm_start: {type(self).__name__} learns no theta to start from")
+
 
 @runtime_checkable
 class Controller(Protocol):
     """Besides the four calls, what the loop uses: ``theta``, a learner's parameters as an array (a
-    copy; None for a controller that learns none), logged and saved with ``save_theta`` at the end of a
-    run, and ``alpha_policy``, how it sets alpha (the arena guard holds alpha the same way)."""
+    copy; None for a controller that learns none), logged, saved with ``save_theta`` at the end of a
+    run and loaded with ``load_theta`` for a warm start, and ``alpha_policy``, how it sets alpha (the
+    arena guard holds alpha the same way)."""
 
     theta: np.ndarray | None
     alpha_policy: AlphaPolicy
@@ -51,4 +57,8 @@ class Controller(Protocol):
 
     def save_theta(self, path: str | Path) -> None:
         """Write ``theta`` where a later run can warm-start from it (never called when it is None)."""
+        ...
+
+    def load_theta(self, path: str | Path) -> None:
+        """Start from a theta ``save_theta`` wrote (``controller.warm_start``)."""
         ...
