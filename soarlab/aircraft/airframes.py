@@ -10,16 +10,7 @@ import math
 from dataclasses import dataclass, field
 
 from soarlab.errors import ParameterError, check_finite, check_positive
-from soarlab.numerics import kernel
 from soarlab.units import G_MPS2, RAD_PER_DEG, RHO_SEA_LEVEL_KGPM3
-
-
-@kernel(inline=True)
-def drag_polar(CL: float, CC: float, CD0: float, CdL: float, CLmin: float, k: float, S_SV: float) -> float:
-    """Beeler et al. (2003)'s drag polar (MODELS.md §3): ``CD0 + CdL (CL - CLmin)^2 + k (CL^2 + CC^2
-    S/S_V)``, with ``k = 1 / (pi e AR)``."""
-    excess = CL - CLmin
-    return CD0 + CdL * excess * excess + k * (CL * CL + CC * CC * S_SV)
 
 
 @dataclass(frozen=True)
@@ -120,7 +111,10 @@ class BeelerAirframe:
         return self.CCbeta_per_rad * beta_w_rad
 
     def drag_coefficient(self, CL: float, CC: float) -> float:
-        """CD = CD0 + CdL (CL - CLmin)^2 + (CL^2 + CC^2 S/S_V) / (pi e AR) (``drag_polar``)."""
+        """CD = CD0 + CdL (CL - CLmin)^2 + (CL^2 + CC^2 S/S_V) / (pi e AR): ``point_mass.drag_polar``,
+        imported here so that reading an airframe (a report, a polar file) loads no compiler."""
+        from soarlab.aircraft.point_mass import drag_polar
+
         S_over_SV = self.wing_area_m2 / self.vertical_tail_area_m2
         return drag_polar(CL, CC, self.CD0, self.CdL, self.CLmin, self.induced_k, S_over_SV)
 

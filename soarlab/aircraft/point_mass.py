@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from soarlab.aircraft.airframes import BeelerAirframe, drag_polar, get_airframe
+from soarlab.aircraft.airframes import BeelerAirframe, get_airframe
 from soarlab.aircraft.base import (
     FLYING_CODE,
     GROUND_CONTACT_CODE,
@@ -126,6 +126,14 @@ def coefficients(airframe: BeelerAirframe) -> tuple[float, ...]:
         airframe.induced_k,
         airframe.wing_area_m2 / airframe.vertical_tail_area_m2,
     )
+
+
+@kernel(inline=True)
+def drag_polar(CL: float, CC: float, CD0: float, CdL: float, CLmin: float, k: float, S_SV: float) -> float:
+    """Beeler et al. (2003)'s drag polar (MODELS.md §3): ``CD0 + CdL (CL - CLmin)^2 + k (CL^2 + CC^2
+    S/S_V)``, with ``k = 1 / (pi e AR)``."""
+    excess = CL - CLmin
+    return CD0 + CdL * excess * excess + k * (CL * CL + CC * CC * S_SV)
 
 
 @kernel(inline=True)

@@ -10,10 +10,10 @@ import pandas as pd
 import pytest
 
 from soarlab import batch, fast, runs, sim
+from soarlab.atmosphere.lanes import LANE_COLUMNS, T_BIRTH, T_DEATH, VX, XA, YA
 from soarlab.control import registry
 from soarlab.errors import ParameterError
 from soarlab.fast import engine
-from soarlab.fast.layout import LANE_COLUMNS, T_BIRTH, T_DEATH, VX, XA, YA
 
 
 def _frames_equal(a: pd.DataFrame, b: pd.DataFrame) -> None:
