@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from soarlab import runs, sim
+from soarlab import kernel_cache, runs, sim
 from soarlab.aircraft.airframes import AIRFRAMES
 from soarlab.aircraft.base import FlightStatus
 from soarlab.aircraft.jsbsim.glider import load_airframe
@@ -45,9 +45,13 @@ def validate(capsys, scenario: Path, *args: str) -> tuple[int, str, str]:
 
 
 def run(capsys, scenario: Path, out: Path, *args: str) -> tuple[int, str, str]:
+    """``soarlab run``'s exit code, stdout and stderr, less the first-use notice of a cold kernel cache
+    (``kernel_cache``: whether it shows depends on which test compiled the kernels first)."""
     code = main(["run", str(scenario), "--out", str(out), *SHORT, *args])
     captured = capsys.readouterr()
-    return code, captured.out, captured.err
+    lines = captured.err.splitlines(keepends=True)
+    notice = (f": {kernel_cache.NOTICE}", f": {kernel_cache.NOTICE_UNKNOWN}", ": kernels ready after ")
+    return code, captured.out, "".join(line for line in lines if not any(n in line for n in notice))
 
 
 @pytest.fixture
