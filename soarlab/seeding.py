@@ -12,7 +12,7 @@ import numpy as np
 
 from soarlab.errors import ParameterError
 
-PURPOSES: Final = ("thermals", "noise", "exploration", "initial_state", "rollouts")
+PURPOSES: Final = ("thermals", "noise", "exploration", "initial_state", "rollouts", "cue_noise")
 
 
 def check_seed(seed: object) -> int:

@@ -10,6 +10,9 @@ given by keywords: ``alpha_mode`` ``"constant"`` (default), ``"damped"`` (``Gamm
 ``alpha_rad`` (default: the airframe's best-glide alpha), ``alpha_damping_gain_s`` (default 0.2 s) and
 ``alpha_authority_rad`` (default 3 deg), or a ready ``alpha_policy`` object.
 
+``cue_sarsa`` takes ``CueSarsaConfig``'s fields (span and best-glide baseline from the airframe unless
+given) and samples its wing-tip cue in the wind field bound by ``bind_air`` (``soarlab.control.cue_sarsa``).
+
 ``qlearning`` needs ``rng``, its exploration Generator (``seeding.generator(seed, "exploration")``);
 a warm start is ``controller.load_theta(path)``.
 """
@@ -74,7 +77,10 @@ def build_controller(
                 damping_gain_s=alpha_damping_gain_s,
                 authority_rad=alpha_authority_rad,
             )
-        return factory(dict(params or {}), alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s)
+        extra = {"airframe": airframe} if name in NEEDS_AIRFRAME else {}
+        return factory(
+            dict(params or {}), alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s, **extra
+        )
     except ParameterError as error:
         raise ParameterError(f"controller {name!r}: {error}") from None
 
@@ -146,12 +152,33 @@ def _build_climb_rule(params: dict[str, Any], *, alpha_policy, rng, control_dt_s
     return ClimbRule(_config(ClimbRuleConfig, params), alpha_policy=alpha_policy, control_dt_s=control_dt_s)
 
 
+# -- the cue learner (soarlab.control.cue_sarsa) ---------------------------------------------------------
+
+
+def _build_cue_sarsa(params: dict[str, Any], *, alpha_policy, rng, control_dt_s, airframe) -> Controller:
+    from soarlab.control.cue_sarsa import CueSarsaConfig, CueSarsaController, config_with_airframe
+
+    _reject_unknown(params, tuple(field.name for field in dataclasses.fields(CueSarsaConfig)))
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(
+            f"rng: cue_sarsa needs a numpy Generator (seeding.generator(seed, 'exploration')), got {rng!r}"
+        )
+    config = config_with_airframe(params, airframe)
+    return CueSarsaController(config, alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s)
+
+
+NEEDS_AIRFRAME = frozenset({"cue_sarsa"})
+"""Controllers whose factory also takes the airframe (the cue learner's span and best-glide sink)."""
+
+# -- end of the cue learner ---------------------------------------------------------------------------------
+
 CONTROLLERS: dict[str, Callable[..., Controller]] = {
     "qlearning": _build_qlearning,
     "qlambda": _build_qlambda,
     "straight": _build_straight,
     "fixed_bank": _build_fixed_bank,
     "climb_rule": _build_climb_rule,
+    "cue_sarsa": _build_cue_sarsa,
 }
 
 
