@@ -1,7 +1,8 @@
 """Train and judge the cue learner (``cue_sarsa``) in the learner study's three conditions.
 
     python experiments/cues_study.py train --out runs/cues/table.json [--episodes 180] [--set K=V]
-    python experiments/cues_study.py evaluate --table runs/cues/table.json --seeds eval --out runs/cues/eval.csv
+    python experiments/cues_study.py evaluate --table runs/cues/table.json --seeds eval \
+        --out runs/cues/eval.csv
 
 ``train`` flies pooled episodes on training seeds, one Q table carried across them (online learning
 within each flight, the table kept from one flight to the next): the conditions in turn (young thermal,
