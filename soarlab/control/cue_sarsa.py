@@ -307,16 +307,13 @@ class CueSarsaController:
         return self._decision_steps
 
     def save_theta(self, path: str | Path) -> None:
-        document = {
-            "format": TABLE_FORMAT,
-            "version": TABLE_FORMAT_VERSION,
-            "layout": self.config.layout(),
-            "shape": list(self._table.shape),
-            "table": self._table.tolist(),
-        }
-        from soarlab.runs import atomic_write_bytes
+        save_table(path, self._table, self.config)
 
-        atomic_write_bytes(Path(path), (json.dumps(document, indent=1) + "\n").encode("utf-8"))
+    @property
+    def parameters(self) -> tuple[int, float, float, int, float]:
+        """``(decision_steps, interval_s, bank_step_rad, bank_half_levels, max_bank_step_rad)``: the
+        derived constants the kernels take besides the config."""
+        return self._decision_steps, self._interval_s, self._step_rad, self._half, self._max_step_rad
 
     def load_theta(self, path: str | Path) -> None:
         """Replace the table by a saved one of the same layout; drops the pending update."""
@@ -444,6 +441,20 @@ class CueSarsaController:
         self._dw = math.nan
         self._action = -1
         self._exploratory = False
+
+
+def save_table(path: str | Path, table: np.ndarray, config: CueSarsaConfig) -> None:
+    """Write a Q table as JSON with the layout it was learned on (floats round-trip exactly)."""
+    document = {
+        "format": TABLE_FORMAT,
+        "version": TABLE_FORMAT_VERSION,
+        "layout": config.layout(),
+        "shape": list(np.shape(table)),
+        "table": np.asarray(table, dtype=float).tolist(),
+    }
+    from soarlab.runs import atomic_write_bytes
+
+    atomic_write_bytes(Path(path), (json.dumps(document, indent=1) + "\n").encode("utf-8"))
 
 
 def best_glide_sink_mps(airframe: Any) -> float | None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from soarlab.scenario.schema import Scenario
 
-FLOWN_CONTROLLERS = ("qlearning", "straight", "fixed_bank", "climb_rule")
+FLOWN_CONTROLLERS = ("qlearning", "straight", "fixed_bank", "climb_rule", "cue_sarsa")
 """The controllers with kernels (``soarlab.fast.layout.CONTROLLERS``, which a test holds equal)."""
 
 
@@ -19,4 +19,10 @@ def unsupported_reason(scenario: Scenario) -> str | None:
         return (
             f"controller {scenario.controller.type!r} (the fast engine flies {', '.join(FLOWN_CONTROLLERS)})"
         )
+    if scenario.controller.type == "cue_sarsa":
+        params = scenario.controller.params or {}
+        if any(float(params.get(key, 0.0)) > 0.0 for key in ("az_noise_mps2", "dw_noise_mps")):
+            return "cue_sarsa with sensor noise (the fast engine flies its noise-free cues only)"
+        if scenario.backend == "jsbsim":
+            return "cue_sarsa on jsbsim (the JSBSim fast loop does not fly the cue learner yet)"
     return None

@@ -34,6 +34,7 @@ from soarlab.atmosphere.field import NOISE_BLOCK, Thermal, ThermalField
 from soarlab.atmosphere.lifecycle import life_constants
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
+from soarlab.control.cue_sarsa import CueSarsaController, save_table
 from soarlab.control.features import READINGS, norm
 from soarlab.control.q_learning import QLearningController, save_theta
 from soarlab.errors import ParameterError, SoarlabError
@@ -242,7 +243,7 @@ class _Rollout:
                 f"fast engine: the reference log columns {columns + self.recorder.backend_keys} differ "
                 f"from the kernels' {self.columns}; soarlab/fast needs updating"
             )
-        self.learns = isinstance(self.learner, QLearningController)
+        self.learns = isinstance(self.learner, QLearningController | CueSarsaController)
         self.theta_size = int(self.learner.theta.size) if self.learns else 0
         self.summary_columns = tuple(name for name in SUMMARY_COLUMNS if name in self.columns)
         self.summary_index = [self.columns.index(name) for name in self.summary_columns]
@@ -511,6 +512,27 @@ def _controller_values(controller: Any, name: str) -> dict[str, float]:
             "reading": READINGS[controller.reading].code,
             "n_actions": controller.n_actions,
         }
+    if isinstance(controller, CueSarsaController):
+        config = controller.config
+        decision_steps, interval_s, step_rad, half_levels, max_step_rad = controller.parameters
+        return values | {
+            "epsilon": config.epsilon,
+            "learning_rate": config.learning_rate,
+            "discount": config.discount,
+            "reward_baseline_mps": config.reward_baseline_mps,
+            "cue_decision_steps": decision_steps,
+            "cue_interval_s": interval_s,
+            "cue_step_rad": step_rad,
+            "cue_half_levels": half_levels,
+            "cue_max_step_rad": max_step_rad,
+            "cue_az_width": config.az_width_mps2,
+            "cue_az_levels": config.az_levels,
+            "cue_dw_width": config.dw_width_mps,
+            "cue_dw_levels": config.dw_levels,
+            "cue_climb_width": config.climb_width_mps,
+            "cue_climb_levels": config.climb_levels,
+            "cue_span_m": config.span_m,
+        }
     if isinstance(controller, FixedBank):
         return values | {"fixed_bank_rad": controller.bank_rad}
     if isinstance(controller, ClimbRule):
@@ -598,7 +620,9 @@ class _Batch:
         self.params = np.array([r.params for r in rollouts], dtype=PARAMS)
         p = self.params
         self.st = np.zeros(K, dtype=ROLLOUT)
-        self.theta = np.zeros((K, THETA_SIZE))
+        # Rows as wide as the largest table in the batch (a cue learner's may exceed the Q-learner's).
+        theta_width = max([THETA_SIZE, *(r.theta_size for r in rollouts)])
+        self.theta = np.zeros((K, theta_width))
         for k, r in enumerate(rollouts):
             if r.learns:
                 self.theta[k, : r.theta_size] = r.learner.theta.ravel()
@@ -616,7 +640,7 @@ class _Batch:
         self.uniforms = np.zeros((K, 2 * chunk_steps + 2 + 4096))
         rows = chunk_steps + 2
         self.traj = np.zeros((K, rows // int(np.min(p["log_every"])) + 3, N_COLUMNS))
-        self.theta_log = np.zeros((K, rows // int(np.min(p["theta_every"])) + 3, 1 + THETA_SIZE))
+        self.theta_log = np.zeros((K, rows // int(np.min(p["theta_every"])) + 3, 1 + theta_width))
         self.therm = np.zeros((K, rows // int(np.min(p["thermal_every"])) + 3, 2))
         self.traj_n = np.zeros(K, dtype=np.int64)
         self.theta_n = np.zeros(K, dtype=np.int64)
@@ -716,7 +740,9 @@ def _close_run_dir(
 
     out_dir, learner = rollout.out_dir, rollout.learner
     tables = {name: writer.close().name for name, writer in rollout.writers.items()}
-    if rollout.learns:
+    if isinstance(learner, CueSarsaController):
+        save_table(out_dir / "theta_final.json", theta, learner.config)
+    elif rollout.learns:
         scales = learner.config.scales()
         save_theta(out_dir / "theta_final.json", theta, reading=learner.reading, scales=scales)
     runs.atomic_write_json(out_dir / runs.SUMMARY, summary)

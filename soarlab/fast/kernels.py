@@ -53,6 +53,8 @@ from soarlab.atmosphere.lifecycle import point_life
 from soarlab.control.alpha import alpha_command
 from soarlab.control.arena import steer_to_centre
 from soarlab.control.baselines import climb_rule_bank, climb_rule_smooth
+from soarlab.control.cue_sarsa import bank_level_of, bank_toward, cue_state, sarsa_update
+from soarlab.control.cues import updraft_acceleration_mps2, wing_tips_m
 from soarlab.control.features import (
     clip,
     effective_increments,
@@ -78,6 +80,7 @@ from soarlab.fast.layout import (
     A_Y,
     A_ZI,
     CLIMB_RULE,
+    CUE_SARSA,
     ERR_COMMAND,
     ERR_INITIAL,
     ERR_NOISE,
@@ -631,11 +634,126 @@ def _climb_rule_start(s) -> None:
     s.resync = 0
 
 
+# -- the cue learner (control.cue_sarsa): CueSarsaController's reset, act, pause ------------------------
+
+
 @njit(cache=True, error_model="numpy")
-def _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
+def _cue_start(p, s) -> None:
+    """``CueSarsaController._start``: resume from the aircraft's bank, fresh interval means."""
+    s.resync = 0
+    s.mu_cmd_rad = s.mu_rad
+    s.cue_level = bank_level_of(s.mu_rad, p.cue_step_rad, p.cue_half_levels)
+    s.cue_count = 0
+    s.cue_sum_up = 0.0
+    s.cue_mean_prev = _NAN
+
+
+@njit(cache=True, error_model="numpy")
+def _cue_decide(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting, az: float) -> None:
+    """``CueSarsaController._decide`` (noise-free cues): the wing tips' updraft from ``_wind``, the
+    reward of the interval, the epsilon-greedy action, the SARSA update, the new bank level."""
+    xr, yr, zr, xl, yl, zl = wing_tips_m(
+        s.x_m, s.y_m, s.z_m, s.chi_rad, s.gamma_rad, s.beta_rad, s.mu_rad, p.cue_span_m
+    )
+    right = _wind(p, s, lanes, gen, noise, noise_k0, xr, yr, zr, s.t_s, acting)[2]
+    left = _wind(p, s, lanes, gen, noise, noise_k0, xl, yl, zl, s.t_s, acting)[2]
+    if s.error:
+        return
+    dw = right - left
+    reward = _NAN
+    if s.pending:
+        reward = (s.energy_height_m - s.E_prev_m) / p.cue_interval_s - p.reward_baseline_mps
+    row = cue_state(
+        az, dw, reward, s.cue_level, p.cue_az_width, p.cue_az_levels, p.cue_dw_width, p.cue_dw_levels,
+        p.cue_climb_width, p.cue_climb_levels, p.cue_half_levels,
+    )  # fmt: skip
+    for a in range(3):
+        q[a] = theta[3 * row + a]
+    if _uniform(s, uniforms) < p.epsilon:
+        action = int(_uniform(s, uniforms) * 3)
+        s.exploratory = 1
+    else:
+        q_max = first_max(q, 3)
+        count = tie_count(q, 3, q_max)
+        if count == 0:
+            s.error = ERR_Q_NONFINITE
+            return
+        action = greedy_action(q, 3, q_max, 0 if count == 1 else int(_uniform(s, uniforms) * count))
+        s.exploratory = 0
+    if s.pending:
+        i = 3 * s.cue_state + s.a_prev
+        theta[i], s.td_error = sarsa_update(
+            theta[i], reward, p.discount, theta[3 * row + action], p.learning_rate
+        )
+        s.updated = 1
+    else:
+        s.td_error = _NAN
+        s.updated = 0
+    s.reward_mps = reward
+    s.cue_az = az
+    s.cue_dw = dw
+    s.action = action
+    level = s.cue_level + action - 1
+    half = p.cue_half_levels
+    s.cue_level = half if level > half else -half if level < -half else level
+    s.cue_state = row
+    s.a_prev = action
+    s.E_prev_m = s.energy_height_m
+    s.pending = 1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cue_command(p, s) -> None:
+    s.beta_cmd_rad = 0.0
+    s.alpha_cmd_rad = _alpha(p, s)
+    s.cmd_alpha_rad = s.alpha_cmd_rad
+    s.cmd_beta_rad = 0.0
+    s.cmd_mu_rad = s.mu_cmd_rad
+
+
+@njit(cache=True, error_model="numpy")
+def _cue_reset(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting) -> None:
+    s.pending = 0
+    _cue_start(p, s)
+    _cue_decide(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting, _NAN)
+    _cue_command(p, s)
+
+
+@njit(cache=True, error_model="numpy")
+def _cue_act(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting) -> None:
+    if s.resync:
+        _cue_start(p, s)
+        _cue_decide(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting, _NAN)
+        _cue_command(p, s)
+        return
+    s.cue_count += 1
+    s.cue_sum_up += s.wind_up_mps
+    if s.cue_count >= p.cue_decision_steps:
+        mean = s.cue_sum_up / s.cue_count
+        az = updraft_acceleration_mps2(mean, s.cue_mean_prev, p.cue_interval_s)
+        s.cue_mean_prev = mean
+        s.cue_count = 0
+        s.cue_sum_up = 0.0
+        _cue_decide(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting, az)
+    else:
+        s.updated = 0
+    s.mu_cmd_rad = bank_toward(s.mu_cmd_rad, s.cue_level * p.cue_step_rad, p.cue_max_step_rad)
+    _cue_command(p, s)
+
+
+# -- end of the cue learner -------------------------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def _controller_reset(
+    p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting
+) -> None:
     """The roll-out's controller's ``reset``."""
     if p.controller == QLEARNING:
         _learner_reset(p, s, theta, phi_prev, F, q, eff, uniforms)
+        return
+    if p.controller == CUE_SARSA:
+        _cue_reset(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting)
         return
     if p.controller == CLIMB_RULE:
         _climb_rule_start(s)
@@ -643,10 +761,13 @@ def _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
+def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting) -> None:
     """The roll-out's controller's ``act``."""
     if p.controller == QLEARNING:
         _learner_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+        return
+    if p.controller == CUE_SARSA:
+        _cue_act(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting)
         return
     if p.controller == CLIMB_RULE:
         if s.resync:
@@ -662,6 +783,9 @@ def _controller_pause(p, s) -> None:
     if p.controller == QLEARNING:
         _learner_pause(s)
     elif p.controller == CLIMB_RULE:
+        s.resync = 1
+    elif p.controller == CUE_SARSA:
+        s.pending = 0
         s.resync = 1
 
 
@@ -697,30 +821,30 @@ def _take_over(p, s) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
-    """``ArenaGuard.reset``."""
+def _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting) -> None:
+    """``ArenaGuard.reset`` (the field's arrays for a controller that senses the air)."""
     s.guard_active = 0
-    _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms)
+    _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting)
     if _distance(p, s) > p.arena_radius_m and p.guard_enabled:
         _take_over(p, s)
 
 
 @njit(cache=True, error_model="numpy")
-def _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
-    """``ArenaGuard.act``."""
+def _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting) -> None:
+    """``ArenaGuard.act`` (the field's arrays for a controller that senses the air)."""
     r = _distance(p, s)
     if not p.guard_enabled:
-        _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+        _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting)
     elif s.guard_active:
         if r < p.enter_radius_m:
             s.guard_active = 0
-            _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+            _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting)
         else:
             _steer(p, s)
     elif r > p.arena_radius_m:
         _take_over(p, s)
     else:
-        _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+        _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -770,6 +894,17 @@ def _record(p, s, theta, force, traj, traj_n, theta_log, theta_n, therm, therm_n
             row[23] = s.climb_smoothed_mps
             row[24] = float(s.circling)
             c = 25
+        elif p.controller == CUE_SARSA:
+            row[23] = s.reward_mps
+            row[24] = s.td_error
+            row[25] = float(s.updated)
+            row[26] = s.cue_az
+            row[27] = s.cue_dw
+            row[28] = float(s.cue_state)
+            row[29] = float(s.cue_level)
+            row[30] = float(s.action)
+            row[31] = float(s.exploratory)
+            c = 32
         row[c] = s.mu_cmd_rad
         row[c + 1] = s.beta_cmd_rad
         row[c + 2] = s.alpha_cmd_rad
@@ -812,7 +947,7 @@ def _advance(
                 s.error = ERR_INITIAL
             s.done = 1
             return
-        _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms)
+        _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting)
         _record(p, s, theta, True, traj, traj_n, theta_log, theta_n, therm, therm_n)
         if s.error or p.n_steps == 0 or s.status != FLYING:  # a start already ended: no step is flown
             s.done = 1
@@ -827,7 +962,7 @@ def _advance(
                 break
         logged = False
         if s.status == FLYING and not s.error:
-            _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+            _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, noise, noise_k0, acting)
             if not s.error:
                 _record(p, s, theta, False, traj, traj_n, theta_log, theta_n, therm, therm_n)
                 logged = s.step % p.log_every == 0
@@ -884,11 +1019,14 @@ def decide_many(params, st, theta, phi_prev, uniforms, F, q, eff, n: int, dt_s: 
     control period costs the controller, for the benchmarks."""
     p = params[0]
     s = st[0]
+    # The Q-learner does not sense the air: empty field arrays for the guard's signature.
+    lanes, gen = np.zeros((0, 1, 13)), np.zeros(0, dtype=np.int64)
+    noise, acting = np.zeros((1, 3)), np.zeros((19, 0))
     for _ in range(n):
         s.t_s += dt_s
         s.energy_height_m += 1e-3
         s.u_next = 0
         _guard_act(
             p, s, _borrowed(theta[0]), _borrowed(phi_prev[0]), _borrowed(F[0]), _borrowed(q[0]),
-            _borrowed(eff[0]), _borrowed(uniforms[0]),
+            _borrowed(eff[0]), _borrowed(uniforms[0]), lanes, gen, noise, 0, acting,
         )  # fmt: skip

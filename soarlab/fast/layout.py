@@ -79,6 +79,20 @@ PARAMS: Final = np.dtype(
         ("climb_threshold_mps", _F),
         ("climb_gain", _F),
         ("climb_max_step_rad", _F),
+        # The cue learner (CueSarsaConfig and CueSarsaController.parameters; epsilon, learning_rate,
+        # discount and reward_baseline_mps are the Q-learner's fields above).
+        ("cue_decision_steps", _I),
+        ("cue_interval_s", _F),
+        ("cue_step_rad", _F),
+        ("cue_half_levels", _I),
+        ("cue_max_step_rad", _F),
+        ("cue_az_width", _F),
+        ("cue_az_levels", _I),
+        ("cue_dw_width", _F),
+        ("cue_dw_levels", _I),
+        ("cue_climb_width", _F),
+        ("cue_climb_levels", _I),
+        ("cue_span_m", _F),
         # Alpha policy.
         ("alpha_mode", _I),
         ("alpha_0_rad", _F),
@@ -156,6 +170,15 @@ ROLLOUT: Final = np.dtype(
         # Climb rule.
         ("climb_smoothed_mps", _F),
         ("circling", _I),
+        # The cue learner (its commanded bank is mu_cmd_rad; pending, resync, a_prev, E_prev_m, the
+        # log's reward, TD error and action are the Q-learner's fields above).
+        ("cue_count", _I),
+        ("cue_sum_up", _F),
+        ("cue_mean_prev", _F),
+        ("cue_state", _I),
+        ("cue_level", _I),
+        ("cue_az", _F),
+        ("cue_dw", _F),
         # Arena guard.
         ("guard_active", _I),
         ("turn_sign", _I),
@@ -206,9 +229,9 @@ its current generation's height constants, and its values at the point asked."""
 A_C, A_R, A_WBAR, A_R2BAR, A_SWD, A_LIFE, A_X, A_Y, A_INV_ZI, A_ZI, A_WSTAR, A_PRESENT = range(12)
 H_WBAR, H_R2BAR, H_SWD, H_FLAG, H_COVER, H_NUMER, H_NEAR = range(12, len(ACTING_ROWS))
 
-CONTROLLERS: Final = ("qlearning", "straight", "fixed_bank", "climb_rule")
+CONTROLLERS: Final = ("qlearning", "straight", "fixed_bank", "climb_rule", "cue_sarsa")
 """The controllers the engine flies, by code (``PARAMS.controller``)."""
-QLEARNING, STRAIGHT, FIXED_BANK, CLIMB_RULE = range(len(CONTROLLERS))
+QLEARNING, STRAIGHT, FIXED_BANK, CLIMB_RULE, CUE_SARSA = range(len(CONTROLLERS))
 _GUARD_COLUMNS = ("mu_cmd_rad", "beta_cmd_rad", "alpha_cmd_rad", "guard_active", "arena_distance_m")
 CONTROLLER_COLUMNS: Final = {
     "qlearning": (
@@ -218,6 +241,10 @@ CONTROLLER_COLUMNS: Final = {
     "straight": _GUARD_COLUMNS,
     "fixed_bank": _GUARD_COLUMNS,
     "climb_rule": ("climb_smoothed_mps", "circling", *_GUARD_COLUMNS),
+    "cue_sarsa": (
+        "reward_mps", "td_error", "updated", "cue_az_mps2", "cue_dw_mps", "cue_state", "bank_level",
+        "action", "exploratory", *_GUARD_COLUMNS,
+    ),
 }  # fmt: skip
 """``ArenaGuard(controller).log_fields()`` keys, in order, for each controller."""
 
@@ -233,4 +260,5 @@ N_COLUMNS: Final = max(len(trajectory_columns(name)) for name in CONTROLLERS)
 N_FEATURES: Final = 15
 MAX_ACTIONS: Final = 9
 THETA_SIZE: Final = MAX_ACTIONS * N_FEATURES
-"""theta rows hold 135 values; readings with one theta of 15 use the first 15."""
+"""theta rows hold at least 135 values; readings with one theta of 15 use the first 15. A batch with a
+cue learner widens its rows to the largest table (``engine._Batch``)."""
