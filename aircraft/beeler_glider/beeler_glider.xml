@@ -103,6 +103,18 @@
     </channel>
   </flight_control>
 
+  <external_reactions>
+    <!-- The rolling moment of a spanwise updraft gradient: Cl_p times the equivalent air roll rate
+         p = -dw/dy (w down), which the backend writes before each step (0 unless asked for). -->
+    <property value="0">soarlab/gradient-roll-rate-rad_sec</property>
+    <moment name="gradient_roll" frame="BODY" unit="LBSFT">
+      <function>
+        <product><property>aero/qbar-psf</property><property>metrics/Sw-sqft</property><property>metrics/bw-ft</property><property>aero/bi2vel</property><property>soarlab/gradient-roll-rate-rad_sec</property><value>-0.8526267196</value></product>
+      </function>
+      <direction> <x>1</x> <y>0</y> <z>0</z> </direction>
+    </moment>
+  </external_reactions>
+
   <aerodynamics>
     <function name="aero/beeler/CL">
       <description>Lift coefficient, CLalpha (alpha_w - alpha0) (MODELS.md 3)</description>

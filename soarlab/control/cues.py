@@ -70,6 +70,16 @@ def wing_tips_m(
 
 
 @kernel(inline=True)
+def gradient_roll_rate_radps(right_up_mps: float, left_up_mps: float, span_m: float) -> float:
+    """The air roll rate a spanwise updraft gradient is equivalent to: ``p = dw_up/dy = -dw/dy`` with
+    ``w`` positive down (body y to the right), from the tips' updraft difference over the span. A wing
+    rolling at ``p`` (right wing down) meets the air at ``p y`` more from below at station ``y``; a
+    gradient of updraft does the same, so its rolling moment is the roll damping's at ``p``:
+    ``q S b Cl_p p b / (2 V)`` (strip theory, Etkin & Reid §B.8)."""
+    return (right_up_mps - left_up_mps) / span_m
+
+
+@kernel(inline=True)
 def updraft_acceleration_mps2(mean_up_mps: float, previous_mean_up_mps: float, interval_s: float) -> float:
     """``a_z``: the change of the interval-mean updraft between two decision intervals, per second."""
     return (mean_up_mps - previous_mean_up_mps) / interval_s

@@ -82,6 +82,7 @@ from soarlab.aircraft.jsbsim.kernels import (
     read_out,
     sense,
 )
+from soarlab.control.cues import gradient_roll_rate_radps, wing_tips_m
 from soarlab.errors import BackendError, ParameterError, check_finite, check_positive, check_range
 from soarlab.numerics import distance_m
 from soarlab.units import (
@@ -551,6 +552,11 @@ class JSBSimGlider:
     Command as the point mass does, as angles to the inertial velocity; ``"air"`` hands it to the loops
     as air-relative angles unchanged.
 
+    ``roll_gradient=True`` (the twin only) lets a spanwise updraft gradient roll the glider: after each
+    step the updraft difference between the wing tips (``soarlab.control.cues``) is written as the
+    equivalent air roll rate the twin's external rolling moment takes (``twin.GRADIENT_ROLL_RATE``),
+    held over the next step. Off by default, when JSBSim's external reactions stay switched off.
+
     Density, as in the point mass (MODELS.md §3): ``rho_kgpm3`` (default 1.225 kg/m^3) at every height,
     or JSBSim's standard atmosphere with ``isa=True``. JSBSim has no density override, so the constant
     density is held by rescaling its sea-level pressure whenever the density at the aircraft drifts by
@@ -569,6 +575,7 @@ class JSBSimGlider:
         rho_kgpm3: float | None = None,
         isa: bool = False,
         command_frame: str = "inertial",
+        roll_gradient: bool = False,
     ) -> None:
         if not isinstance(airframe, JSBSimAirframe):
             raise ParameterError(f"airframe: expected a JSBSimAirframe, got {type(airframe).__name__}")
@@ -625,6 +632,45 @@ class JSBSimGlider:
         self._substeps_of: tuple[float, int] = (-1.0, 0)
         self._state: AircraftState | None = None
         self._wind = (0.0, 0.0, 0.0)
+        self._gradient = self._roll_gradient(roll_gradient, manager)
+
+    def _roll_gradient(self, enabled: bool, manager: Any) -> Any:
+        """The setter of the model's gradient roll rate (``twin.GRADIENT_ROLL_RATE``) and the span, when
+        ``roll_gradient``; else None, and JSBSim's external reactions stay off (as without the option)."""
+        if not isinstance(enabled, bool):
+            raise ParameterError(f"roll_gradient: expected true or false, got {enabled!r}")
+        if not enabled:
+            self.fdm["simulation/models/FGExternalReactions/enabled"] = 0.0
+            return None
+        from soarlab.aircraft.jsbsim.twin import GRADIENT_ROLL_RATE
+
+        span = get_airframe(self.airframe.twin_of).span_m if self.airframe.twin_of else None
+        if span is None or GRADIENT_ROLL_RATE not in catalog_access(self.fdm.get_property_catalog()):
+            raise ParameterError(
+                f"roll_gradient: airframe {self.airframe.name!r} is not a twin with the gradient's rolling "
+                f"moment ({GRADIENT_ROLL_RATE}; python -m soarlab.aircraft.jsbsim.twin writes it)"
+            )
+        self.fdm["simulation/models/FGExternalReactions/enabled"] = 1.0
+        return manager.get_node(GRADIENT_ROLL_RATE).set_double_value, float(span)
+
+    def _feed_gradient(self, state: AircraftState) -> None:
+        """Write the air roll rate of the updraft difference between the wing tips at ``state``
+        (``cues.wing_tips_m``, ``cues.gradient_roll_rate_radps``), held over the next step."""
+        set_rate, span = self._gradient
+        xr, yr, zr, xl, yl, zl = wing_tips_m(
+            state.x_m,
+            state.y_m,
+            state.z_m,
+            state.chi_rad,
+            state.gamma_rad,
+            state.beta_rad,
+            state.mu_rad,
+            span,
+        )
+        wind = self._wind_at_point
+        set_rate(
+            gradient_roll_rate_radps(wind(xr, yr, zr, state.t_s)[2], wind(xl, yl, zl, state.t_s)[2], span)
+        )
 
     # -- interface -------------------------------------------------------------------------------
 
@@ -892,6 +938,8 @@ class JSBSimGlider:
         state = self._state = _new_tuple(
             AircraftState, (t_s, x, y, z, *values, wn, we, wu, _STATUSES[code], alpha_air, beta_air)
         )
+        if self._gradient is not None and state.status is _FLYING:
+            self._feed_gradient(state)
         return state
 
     def _switch_ground_reactions(self, z_m: float) -> None:
@@ -910,7 +958,7 @@ class JSBSimGlider:
 
 OPTIONS = (
     "dt_s", "latitude_deg", "longitude_deg", "airspeed_hold_mps", "rho_kgpm3", "isa", "aircraft_dir",
-    "command_frame",
+    "command_frame", "roll_gradient",
 )  # fmt: skip
 COMMAND_FRAMES = ("inertial", "air")
 """The option keys ``build`` accepts."""

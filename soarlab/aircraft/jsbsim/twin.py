@@ -46,6 +46,10 @@ AILERON_SPAN_STATIONS = (0.5, 0.95)
 ADVERSE_YAW_K = -0.15
 """Adverse yaw of the ailerons, Cn_da = 2 K CL Cl_da with K about -0.15 (Nelson 1998, ch. 2, aileron yaw)."""
 SURFACE_LIMIT_RAD = 20.0 * RAD_PER_DEG
+GRADIENT_ROLL_RATE = "soarlab/gradient-roll-rate-rad_sec"
+"""The air roll rate equivalent to the spanwise updraft gradient at the wings
+(``soarlab.control.cues.gradient_roll_rate_radps``), written by the backend before each step; the
+model's external rolling moment is ``q S b Cl_p (b / 2V) p`` of it, the roll damping's at that rate."""
 
 # Mass build-up (fractions of the total mass), for the inertias.
 WING_MASS_FRACTION = 0.35
@@ -303,6 +307,8 @@ def twin_xml(airframe: BeelerAirframe) -> str:
         )
 
     roll = moments(roll_terms, "metrics/bw-ft")
+    gradient_moment = _product(*qS, _p("metrics/bw-ft"), *(_p(prop) for prop in ("aero/bi2vel",)),
+                               _p(GRADIENT_ROLL_RATE), _v(d.Cl_p))  # fmt: skip
     pitch = moments(pitch_terms, "metrics/cbarw-ft")
     yaw = moments(yaw_terms, "metrics/bw-ft")
 
@@ -355,6 +361,18 @@ def twin_xml(airframe: BeelerAirframe) -> str:
 
   <flight_control name="FCS: {airframe.name}">
 {pitch_channel}{roll_channel}{yaw_channel}  </flight_control>
+
+  <external_reactions>
+    <!-- The rolling moment of a spanwise updraft gradient: Cl_p times the equivalent air roll rate
+         p = -dw/dy (w down), which the backend writes before each step (0 unless asked for). -->
+    <property value="0">{GRADIENT_ROLL_RATE}</property>
+    <moment name="gradient_roll" frame="BODY" unit="LBSFT">
+      <function>
+        {gradient_moment}
+      </function>
+      <direction> <x>1</x> <y>0</y> <z>0</z> </direction>
+    </moment>
+  </external_reactions>
 
   <aerodynamics>
 {aero}
