@@ -61,13 +61,18 @@ from typing import Any, ClassVar, Final
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from numba import njit
 
 from soarlab import sim
-from soarlab.aircraft.base import AircraftState, Command, FlightStatus
+from soarlab.aircraft.base import STATUS_BY_CODE, AircraftState, Command, FlightStatus
 from soarlab.control.alpha import AlphaPolicy
+from soarlab.control.cue_sarsa import bank_toward
+from soarlab.control.cues import wing_tips_m
 from soarlab.control.features import ObservationScales, clip, squash
 from soarlab.control.q_learning import ACTION_STEPS, QLearningConfig, QLearningController
-from soarlab.errors import ParameterError, SoarlabError
+from soarlab.errors import ParameterError, SoarlabError, check_positive
+from soarlab.fast import kernels as fk
+from soarlab.fast.layout import ERRORS
 from soarlab.numerics import distance_m
 from soarlab.scenario.load import apply_overrides, load_scenario, scenario_to_dict, validate_mapping
 from soarlab.scenario.schema import Scenario
@@ -79,6 +84,7 @@ DEFAULT_SCENARIO: Final = Path(__file__).resolve().parents[1] / "scenarios" / "t
 N_ACTIONS: Final = len(ACTION_STEPS)
 RENDER_MODES: Final = ("ansi",)
 _SEED_LIMIT: Final = np.iinfo(np.int64).max
+_NAN: Final = math.nan
 
 
 class EpisodeOverError(SoarlabError, RuntimeError):
@@ -341,16 +347,284 @@ class SoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
         }
 
 
+# -- The cue environment: one-second decisions on the compiled engine ----------------------------------
+
+CUE_ENV_ID: Final = "soarlab/CueSoaring-v0"
+CUE_ENTRY_POINT: Final = "soarlab.gym_env:CueSoaringEnv"
+CUE_DEFAULT_SCENARIO: Final = (
+    Path(__file__).resolve().parents[1] / "scenarios" / "env_young_thermal_cues.yaml"
+)
+REWARDS: Final = ("energy_above_glide", "energy")
+CUE_OBSERVATION_SCALES: Final = (0.1, 0.04, 1.0, 45.0 * RAD_PER_DEG, 45.0 * RAD_PER_DEG)
+"""What each observation component is divided by: a_z (m/s^2), dw (m/s), climb (m/s), bank and bank
+target (rad): the cue learner's level widths and bank limit, so that ordinary values are of order 1."""
+CUE_OBSERVATION_LIMIT: Final = 100.0
+"""Scaled observations are clipped to +-100 (a bound for the Box; far beyond any flight's values)."""
+
+
+@njit(cache=True, error_model="numpy")
+def _env_start(params, st, lanes, gen, noise, noise_k0, acting) -> bool:
+    """``sim.fly``'s start on the engine's arrays (``kernels._advance``'s first call): the initial state
+    entered, the bank command taken from it. False if the start already ended the flight."""
+    p, s = params[0], st[0]
+    s.started = 1
+    s.step = 0
+    s.t_s = 0.0
+    s.k_valid = 0
+    s.x_m, s.y_m, s.z_m = p.init_x_m, p.init_y_m, p.init_z_m
+    s.V_mps, s.gamma_rad, s.chi_rad = p.init_V_mps, p.init_gamma_rad, p.init_chi_rad
+    s.cmd_alpha_rad, s.cmd_beta_rad, s.cmd_mu_rad = p.init_alpha_rad, p.init_beta_rad, p.init_mu_rad
+    if not fk._physics_step(p, s, lanes[0], gen[0], noise[0], noise_k0[0], acting[0], False):
+        return False
+    s.guard_active = 0
+    s.mu_cmd_rad = s.mu_rad
+    s.cmd_alpha_rad = fk._alpha(p, s)
+    s.cmd_beta_rad = 0.0
+    s.cmd_mu_rad = s.mu_cmd_rad
+    return s.status == 0 and s.error == 0
+
+
+@njit(cache=True, error_model="numpy")
+def _env_advance(
+    params, st, lanes, gen, noise, noise_k0, acting, n: int, target_rad: float, max_step_rad: float
+):
+    """Up to ``n`` control periods with the bank command moving towards ``target_rad`` at ``max_step_rad``
+    a period (``cue_sarsa.bank_toward``) under the arena guard (``kernels._steer``, handing back at the
+    re-entry radius, the bank then resumed from the aircraft's); then the wing-tip updraft difference
+    (``cues.wing_tips_m`` and ``kernels._wind``). Returns ``(mean updraft over the periods, tip
+    difference, periods flown)``."""
+    p, s = params[0], st[0]
+    la, ge, no, k0, ac = lanes[0], gen[0], noise[0], noise_k0[0], acting[0]
+    total = 0.0
+    flown = 0
+    for _ in range(n):
+        for _sub in range(p.substeps):
+            fk._physics_step(p, s, la, ge, no, k0, ac, True)
+            if s.status != 0 or s.error:
+                break
+        if s.status != 0 or s.error:
+            break
+        s.step += 1
+        flown += 1
+        total += s.wind_up_mps
+        r = fk._distance(p, s)
+        if p.guard_enabled and s.guard_active and r >= p.enter_radius_m:
+            fk._steer(p, s)
+        elif p.guard_enabled and not s.guard_active and r > p.arena_radius_m:
+            s.guard_active = 1
+            s.turn_sign = 0
+            s.guard_mu_cmd_rad = s.mu_rad
+            fk._steer(p, s)
+        else:
+            if s.guard_active:
+                s.guard_active = 0
+                s.mu_cmd_rad = s.mu_rad
+            s.mu_cmd_rad = bank_toward(s.mu_cmd_rad, target_rad, max_step_rad)
+            s.cmd_alpha_rad = fk._alpha(p, s)
+            s.cmd_beta_rad = 0.0
+            s.cmd_mu_rad = s.mu_cmd_rad
+        if s.step >= p.n_steps:
+            break
+    dw = _NAN
+    if s.status == 0 and not s.error:
+        xr, yr, zr, xl, yl, zl = wing_tips_m(
+            s.x_m, s.y_m, s.z_m, s.chi_rad, s.gamma_rad, s.beta_rad, s.mu_rad, p.cue_span_m
+        )
+        dw = (
+            fk._wind(p, s, la, ge, no, k0, xr, yr, zr, s.t_s, ac)[2]
+            - fk._wind(p, s, la, ge, no, k0, xl, yl, zl, s.t_s, ac)[2]
+        )
+    return (total / flown if flown else _NAN), dw, flown
+
+
+class CueSoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
+    """A glider that decides once a ``decision_s`` (1 s) on the wing-span cues, on the compiled engine.
+
+    The scenario (default ``scenarios/env_young_thermal_cues.yaml``) supplies the field, the point mass,
+    the start, the arena guard and the alpha policy (its controller's; its controller must be one the
+    compiled engine flies without noise, e.g. ``cue_sarsa``). The agent replaces that controller.
+
+    - Actions, ``Discrete(2 k + 1)``: a bank target, level ``a - k`` of ``bank_step_deg`` (default 15 deg,
+      ``k = bank_max_deg / bank_step_deg``, so 7 targets within +-45 deg); the commanded bank moves
+      towards it at ``bank_rate_dps`` (30 deg/s: a 30 deg change within a one-second decision).
+    - Observation, five floats, each divided by ``CUE_OBSERVATION_SCALES`` (clipped to +-100):
+      ``a_z`` (the change of the decision's mean updraft at the centre of gravity from the previous
+      decision's, per second; 0 at the first), ``dw`` (the updraft difference between the right and
+      left wing tips at the decision's end), the total-energy climb rate over the decision, the bank
+      and the bank target.
+    - Reward, ``reward="energy_above_glide"`` (default): the climb rate ``(E' - E) / T`` plus the
+      airframe's best-glide sink (Notter et al.: zero for a straight glide in still air, negative for a
+      circle there), or ``"energy"``: the climb rate alone.
+    - ``terminated`` on ground contact or a failure status, ``truncated`` when the scenario's duration is
+      flown (``duration_s / decision_s`` decisions). ``info``: ``altitude_m``, ``climb_mps`` (the decision's
+      energy climb rate), ``t_s``, ``status``, ``guard_active`` (floats, a string, a bool).
+
+    Seeding as ``SoaringEnv``: ``reset(seed=s)`` flies the scenario with seed ``s``; the first
+    unseeded reset the scenario's own seed, later ones a seed drawn from ``np_random``.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": [], "render_fps": None}
+
+    def __init__(
+        self,
+        scenario: Scenario | str | Path = CUE_DEFAULT_SCENARIO,
+        *,
+        overrides: Iterable[str] = (),
+        decision_s: float = 1.0,
+        reward: str = "energy_above_glide",
+        bank_step_deg: float = 15.0,
+        bank_max_deg: float = 45.0,
+        bank_rate_dps: float = 30.0,
+    ) -> None:
+        from soarlab import fast
+
+        if reward not in REWARDS:
+            raise ParameterError(f"reward: expected one of {list(REWARDS)}, got {reward!r}")
+        self._base = _resolve_scenario(scenario, overrides)
+        reason = fast.unsupported_reason(self._base)
+        if reason is not None:
+            raise ParameterError(
+                f"scenario: the cue environment runs on the compiled engine, not for {reason}"
+            )
+        dt = self._base.timing.control_dt_s
+        decision = check_positive("decision_s", decision_s)
+        steps = decision / dt
+        if abs(steps - round(steps)) > 1e-6 * steps or round(steps) < 1:
+            raise ParameterError(
+                f"decision_s: must be a whole number of control periods ({dt!r} s), got {decision_s!r}"
+            )
+        self.decision_steps = round(steps)
+        self.decision_dt_s = self.decision_steps * dt
+        levels = check_positive("bank_max_deg", bank_max_deg) / check_positive("bank_step_deg", bank_step_deg)
+        if abs(levels - round(levels)) > 1e-9 or bank_max_deg >= 80.0:
+            raise ParameterError(
+                f"bank_max_deg: must be below 80 deg and a whole number of bank_step_deg, "
+                f"got {bank_max_deg!r}"
+            )
+        self._half = round(levels)
+        self._step_rad = bank_step_deg * RAD_PER_DEG
+        self._max_step_rad = check_positive("bank_rate_dps", bank_rate_dps) * RAD_PER_DEG * dt
+        self._reward = reward
+        self.action_space = spaces.Discrete(2 * self._half + 1)
+        self.observation_space = spaces.Box(
+            low=-CUE_OBSERVATION_LIMIT, high=CUE_OBSERVATION_LIMIT, shape=(5,), dtype=np.float64
+        )
+        self._scales = np.array(CUE_OBSERVATION_SCALES)
+        self._seeded = False
+        self._batch: Any = None
+        self._over = "call reset() before step()"
+        self._episode(self._base)  # builds once: validates everything at construction
+        self._over = "call reset() before step()"
+
+    def _episode(self, scenario: Scenario) -> None:
+        from soarlab.fast import engine
+
+        rollout = engine._Rollout(scenario, keep_trajectory=False, keep_thermals=False, out_dir=None)
+        self._rollout = rollout
+        self._batch = engine._Batch([rollout], self.decision_steps)
+        config = rollout.learner.config
+        self._sink_mps = -config.reward_baseline_mps if hasattr(config, "reward_baseline_mps") else 0.0
+        self._arrays = (self._batch.params, self._batch.st, self._batch.lanes, self._batch.gen,
+                        self._batch.noise, self._batch.noise_k0, self._batch.acting)  # fmt: skip
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if options:
+            raise ParameterError(f"options: CueSoaringEnv.reset takes none, got {options!r}")
+        if seed is None and not self._seeded:
+            seed = self._base.seed
+        super().reset(seed=seed)
+        self._seeded = True
+        episode_seed = seed if seed is not None else int(self.np_random.integers(_SEED_LIMIT))
+        self._episode(self._base.model_copy(update={"seed": episode_seed}))
+        self._feed_noise()
+        if not _env_start(*self._arrays):
+            raise SoarlabError(f"cue environment: the flight ended at its start (seed {episode_seed})")
+        s = self._batch.st[0]
+        self._mean_prev = math.nan
+        self._target_rad = 0.0
+        self._over = ""
+        obs = self._observation(0.0, math.nan, 0.0, float(s["mu_rad"]))
+        info = self._cue_info(0.0)
+        info["seed"] = episode_seed
+        return obs, info
+
+    def step(self, action: Any):
+        if isinstance(action, np.ndarray) and action.ndim == 0:
+            action = action.item()
+        n = self.action_space.n
+        if isinstance(action, bool) or not isinstance(action, int | np.integer) or not 0 <= action < n:
+            raise ParameterError(f"action: expected an integer in [0, {n - 1}], got {action!r}")
+        if self._over:
+            raise EpisodeOverError(f"CueSoaringEnv.step: {self._over}")
+        st = self._batch.st
+        E_before, t_before = float(st[0]["energy_height_m"]), float(st[0]["t_s"])
+        self._target_rad = (int(action) - self._half) * self._step_rad
+        self._feed_noise()
+        mean_up, dw, _ = _env_advance(
+            *self._arrays, self.decision_steps, self._target_rad, self._max_step_rad
+        )
+        s = st[0]
+        if int(s["error"]):
+            raise SoarlabError(f"cue environment: {ERRORS[int(s['error'])]}")
+        status = STATUS_BY_CODE[int(s["status"])]
+        t = float(s["t_s"])
+        climb = (float(s["energy_height_m"]) - E_before) / (t - t_before) if t > t_before else 0.0
+        az = 0.0 if math.isnan(self._mean_prev) else (mean_up - self._mean_prev) / self.decision_dt_s
+        self._mean_prev = mean_up
+        terminated = status is not FlightStatus.FLYING
+        truncated = not terminated and int(s["step"]) >= int(self._batch.params[0]["n_steps"])
+        if terminated or truncated:
+            self._over = f"the episode ended ({status.value} at t = {t:.6g} s); call reset()"
+        reward = climb + self._sink_mps if self._reward == "energy_above_glide" else climb
+        obs = self._observation(az, dw, climb, float(s["mu_rad"]))
+        return obs, float(reward), terminated, truncated, self._cue_info(climb)
+
+    def _feed_noise(self) -> None:
+        batch, p, s = self._batch, self._batch.params[0], self._batch.st[0]
+        if p["has_noise"]:
+            batch.noise_k0[0] = max(math.floor(float(s["t_s"]) * float(p["inv_noise_dt"])) - 2, 0)
+            self._rollout.noise_rows(int(batch.noise_k0[0]), batch.noise[0])
+
+    def _observation(self, az: float, dw: float, climb: float, mu: float) -> np.ndarray:
+        values = np.array([az, 0.0 if math.isnan(dw) else dw, climb, mu, self._target_rad])
+        return np.clip(values / self._scales, -CUE_OBSERVATION_LIMIT, CUE_OBSERVATION_LIMIT)
+
+    def _cue_info(self, climb: float) -> dict[str, Any]:
+        s = self._batch.st[0]
+        return {
+            "altitude_m": float(s["z_m"]),
+            "climb_mps": float(climb),
+            "t_s": float(s["t_s"]),
+            "status": STATUS_BY_CODE[int(s["status"])].value,
+            "guard_active": bool(s["guard_active"]),
+        }
+
+
+def make_cue_vector_env(n_envs: int, **kwargs: Any) -> gymnasium.vector.SyncVectorEnv:
+    """``n_envs`` ``CueSoaringEnv`` (same keyword arguments) as one Gymnasium vector environment;
+    ``reset(seed=s)`` seeds them ``s, s + 1, ...``."""
+    if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
+        raise ParameterError(f"n_envs: expected a positive integer, got {n_envs!r}")
+    return gymnasium.vector.SyncVectorEnv([lambda: CueSoaringEnv(**kwargs) for _ in range(n_envs)])
+
+
 def register_envs() -> None:
-    """Register ``soarlab/Soaring-v0`` with Gymnasium once (later calls do nothing)."""
-    if ENV_ID in gymnasium.registry:
-        return
-    gymnasium.register(
-        id=ENV_ID,
-        entry_point=ENTRY_POINT,
-        kwargs={"scenario": str(DEFAULT_SCENARIO)},
-        nondeterministic=False,
-    )
+    """Register ``soarlab/Soaring-v0`` and ``soarlab/CueSoaring-v0`` with Gymnasium once (later calls
+    do nothing)."""
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point=ENTRY_POINT,
+            kwargs={"scenario": str(DEFAULT_SCENARIO)},
+            nondeterministic=False,
+        )
+    if CUE_ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=CUE_ENV_ID,
+            entry_point=CUE_ENTRY_POINT,
+            kwargs={"scenario": str(CUE_DEFAULT_SCENARIO)},
+            nondeterministic=False,
+        )
 
 
 def _resolve_scenario(scenario: Scenario | str | Path, overrides: Iterable[str]) -> Scenario:

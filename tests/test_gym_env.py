@@ -355,3 +355,122 @@ def test_ansi_render_shows_the_state():
     text = env.render()
     s = info["state"]
     assert f"z={s.z_m:.2f} m" in text and f"t={s.t_s:.3f} s" in text and "flying" in text
+
+
+# -- The cue environment (soarlab/CueSoaring-v0) on the compiled engine ---------------------------------
+
+CUE_SHORT = ("duration_s=20",)
+
+
+def cue_env(*overrides: str, **kwargs):
+    from soarlab.gym_env import CUE_DEFAULT_SCENARIO, CueSoaringEnv
+
+    return CueSoaringEnv(CUE_DEFAULT_SCENARIO, overrides=(*CUE_SHORT, *overrides), **kwargs)
+
+
+def test_the_cue_env_passes_check_env_and_is_registered():
+    from soarlab.gym_env import CUE_ENV_ID
+
+    register_envs()
+    env = gymnasium.make(CUE_ENV_ID, overrides=list(CUE_SHORT)).unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env)
+    assert env.action_space == gymnasium.spaces.Discrete(7)
+    assert env.observation_space.shape == (5,)
+    assert gymnasium.spec(CUE_ENV_ID).kwargs["scenario"].endswith("env_young_thermal_cues.yaml")
+
+
+def test_a_default_cue_episode_is_hundreds_of_one_second_decisions():
+    from soarlab.gym_env import CueSoaringEnv
+
+    env = CueSoaringEnv()
+    assert env.decision_dt_s == 1.0
+    env.reset(seed=3)
+    n, done = 0, False
+    while not done:
+        _, _, terminated, truncated, info = env.step(3)
+        n += 1
+        done = terminated or truncated
+    assert n == 300 and truncated and not terminated
+    assert info["t_s"] == pytest.approx(300.0, abs=1e-6)
+
+
+def test_a_bank_target_moves_the_glider_at_the_bank_rate():
+    """From the start's 25 deg, target +45 deg: reached within the first 1 s decision (20 deg at
+    30 deg/s); then target -45 deg: 30 deg of command change per decision (0.3 deg per 0.01 s period).
+    The state's bank is the command its last period flew, one 0.3 deg step behind the newest one, so
+    the banks read 45 - 29.7 = 15.3, then -14.7, then -44.7 deg."""
+    env = cue_env()
+    env.reset(seed=1)
+    banks = []
+    for action in (6, 0, 0, 0):
+        obs, *_ = env.step(action)
+        banks.append(obs[3] * 45.0)
+        assert obs[4] * 45.0 == pytest.approx(45.0 if action == 6 else -45.0, abs=1e-9)
+    assert banks == pytest.approx([45.0, 15.3, -14.7, -44.7], abs=1e-9)
+
+
+def test_cue_observation_reward_and_info_are_the_flights():
+    """climb = (E' - E) / T from the engine's energy heights, the reward adds the best-glide sink,
+    ``dw`` is the field's updraft difference at the wing tips (recomputed here from the state), and
+    info's altitude and climb are floats."""
+    from soarlab.control.cues import wing_tips_m
+
+    env = cue_env()
+    _, info = env.reset(seed=5)
+    field = sim.build(env._rollout.scenario).field
+    sink = -env._rollout.learner.config.reward_baseline_mps
+    E_prev = float(env._batch.st[0]["energy_height_m"])
+    for action in (3, 4, 5, 5, 4):
+        obs, reward, _, _, info = env.step(action)
+        s = env._batch.st[0]
+        climb = (float(s["energy_height_m"]) - E_prev) / 1.0
+        E_prev = float(s["energy_height_m"])
+        assert isinstance(info["altitude_m"], float) and isinstance(info["climb_mps"], float)
+        assert info["altitude_m"] == float(s["z_m"])
+        assert info["climb_mps"] == pytest.approx(climb, rel=1e-9, abs=1e-12)
+        assert obs[2] == pytest.approx(climb, rel=1e-9, abs=1e-12)
+        assert reward == pytest.approx(climb + sink, rel=1e-12)
+        xr, yr, zr, xl, yl, zl = wing_tips_m(
+            *(float(s[k]) for k in ("x_m", "y_m", "z_m", "chi_rad", "gamma_rad", "beta_rad", "mu_rad")),
+            1.524,
+        )
+        t = float(s["t_s"])
+        dw = field.wind_at_point(xr, yr, zr, t)[2] - field.wind_at_point(xl, yl, zl, t)[2]
+        assert obs[1] * 0.04 == pytest.approx(dw, rel=1e-9, abs=1e-15)
+    energy_env = cue_env(reward="energy")
+    energy_env.reset(seed=5)
+    _, reward, _, _, info = energy_env.step(3)
+    assert reward == info["climb_mps"]
+
+
+def test_cue_env_same_seed_same_episode_and_a_vector_env():
+    from soarlab.gym_env import make_cue_vector_env
+
+    runs_ = []
+    for _ in range(2):
+        env = cue_env()
+        obs, _ = env.reset(seed=11)
+        trace = [obs]
+        for action in (0, 6, 2, 4, 3):
+            trace.append(env.step(action)[0])
+        runs_.append(np.array(trace))
+    assert np.array_equal(runs_[0], runs_[1])
+    vec = make_cue_vector_env(2, overrides=list(CUE_SHORT))
+    obs, infos = vec.reset(seed=11)
+    assert obs.shape == (2, 5) and np.array_equal(obs[0], runs_[0][0])
+    obs, rewards, terminated, truncated, infos = vec.step(np.array([0, 6]))
+    assert obs.shape == (2, 5) and np.array_equal(obs[0], runs_[0][1])
+    assert infos["altitude_m"].shape == (2,)
+
+
+def test_cue_env_refuses_bad_arguments_by_name():
+    with pytest.raises(ParameterError, match="reward: expected one of"):
+        cue_env(reward="height")
+    with pytest.raises(ParameterError, match="decision_s: must be a whole number"):
+        cue_env(decision_s=0.015)
+    env = cue_env()
+    env.reset(seed=0)
+    with pytest.raises(ParameterError, match=re.escape("action: expected an integer in [0, 6]")):
+        env.step(7)
