@@ -17,15 +17,17 @@ learning online within each flight, each roll-out from the same table) and of th
 training or choosing. It writes one row per roll-out (``soarlab.study.conditions.condition_metrics``)
 and prints the five criteria (``soarlab.study.criteria.evaluate``).
 
-Timing: every flight here, baselines included, is flown with a 0.01 s control period and RK4 over a
-0.01 s physics step (``--timing native`` keeps the scenarios' 1 ms), which the readable loop flies at
-about 100 simulated seconds per wall second. The cue learner decides once a second either way.
+Engine and timing: the compiled engine (``--engine fast``, default) flies the point-mass roll-outs at the
+scenarios' own 1 ms control period, all of a cell in lockstep; ``--engine reference`` uses the readable
+loop (needed for the JSBSim twin and for noisy cues), and ``--timing coarse`` a 0.01 s control period
+with RK4 over 0.01 s, about 100 simulated seconds per wall second there. The cue learner decides once a
+second either way. The paper's learner (``paper_qlearning``) is flown from the learner study's own
+scenario files (``scenarios/learner_*.yaml``) at their timing, from the same roll-out seeds.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import tempfile
 from pathlib import Path
@@ -33,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from soarlab import runs, sim
+from soarlab import fast, runs, sim
 from soarlab.control.cue_sarsa import bind_flight
 from soarlab.scenario.load import load_scenario
 from soarlab.scenario.rollouts import rollout_scenario
@@ -45,21 +47,23 @@ CUE_FILES = {
 }
 TRAIN_BATCH_SEED = 7001
 DEV_BATCH_SEED = 7002
-FAST_TIMING = ("timing.control_dt_s=0.01", "timing.physics_substeps=1")
+COARSE_TIMING = ("timing.control_dt_s=0.01", "timing.physics_substeps=1")
+
+
+def seeded(scenario, seeds: str):
+    """The batch scenario of a seed set: training, development, or the scenario's own (evaluation)."""
+    batch_seed = {"train": TRAIN_BATCH_SEED, "dev": DEV_BATCH_SEED}.get(seeds)
+    return scenario if batch_seed is None else scenario.model_copy(update={"seed": batch_seed})
 
 
 def scenario_for(
     condition: str, controller: str, seeds: str, index: int, timing: str, extra=(), backend=None
 ):
-    overrides = list(FAST_TIMING if timing == "fast" else ()) + list(extra)
+    overrides = list(COARSE_TIMING if timing == "coarse" else ()) + list(extra)
     if controller != "cue_sarsa":
         overrides += [f"controller.type={controller}", "controller.params={}"]
     s = load_scenario(CUE_FILES[condition], overrides, backend=backend)
-    if seeds == "train":
-        s = s.model_copy(update={"seed": TRAIN_BATCH_SEED})
-    elif seeds == "dev":
-        s = s.model_copy(update={"seed": DEV_BATCH_SEED})
-    return rollout_scenario(s, index)
+    return rollout_scenario(seeded(s, seeds), index)
 
 
 def fly(scenario, *, table: Path | None = None):
@@ -72,10 +76,39 @@ def fly(scenario, *, table: Path | None = None):
     with tempfile.TemporaryDirectory() as tmp:
         sim.run(scenario, Path(tmp), progress=False, figures=False, flight=flight)
         traj = runs.read_trajectory(Path(tmp))
-    return traj, flight
+    return traj, flight.learner.theta
+
+
+def fly_many(scenarios, engine: str):
+    """Each scenario's trajectory and final table (empty for a baseline): on the compiled engine, all in
+    lockstep, or one after the other through the readable loop."""
+    if engine == "fast" and all(fast.unsupported_reason(s) is None for s in scenarios):
+        results = fast.fly(scenarios, keep_trajectory=True)
+        return [(r.trajectory, r.theta_final, r.error) for r in results]
+    out = []
+    for s in scenarios:
+        try:
+            traj, theta = fly(
+                s, table=None if s.controller.warm_start is None else Path(s.controller.warm_start)
+            )
+            out.append((traj, theta, ""))
+        except Exception as exc:  # a failed roll-out is a row, reported
+            out.append((None, None, str(exc)))
+    return out
+
+
+def with_table(scenario, table: Path | None):
+    if table is None:
+        return scenario
+    return scenario.model_copy(
+        update={"controller": scenario.controller.model_copy(update={"warm_start": str(table)})}
+    )
 
 
 def train(args) -> None:
+    """Pooled episodes, the table carried from each to the next (``controller.warm_start``)."""
+    from soarlab.control.cue_sarsa import save_table
+
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     table = None
@@ -84,9 +117,12 @@ def train(args) -> None:
     for episode in range(args.episodes):
         condition = names[episode % len(names)]
         s = scenario_for(condition, "cue_sarsa", "train", episode // len(names), args.timing, args.set)
-        traj, flight = fly(s, table=table)
-        learner = flight.learner
-        learner.save_theta(out)  # the table so far: the next episode's warm start
+        s = with_table(s, table)
+        [(traj, theta, error)] = fly_many([s], args.engine)
+        if error:
+            raise SystemExit(f"episode {episode}: {error}")
+        config = sim.build(s).learner.config
+        save_table(out, theta, config)  # the table so far: the next episode's warm start
         table = out
         m = condition_metrics(traj, t_death_s=death_time_s(s))
         curve.append({"episode": episode, "condition": condition, **m})
@@ -95,7 +131,6 @@ def train(args) -> None:
             f"|mu| {m['mean_abs_mu_deg']:5.1f}",
             flush=True,
         )
-    learner.save_theta(out)
     pd.DataFrame(curve).to_csv(out.with_suffix(".curve.csv"), index=False)
     print(f"wrote {out} and {out.with_suffix('.curve.csv')}")
 
@@ -104,34 +139,45 @@ def evaluate(args) -> None:
     rows = []
     variants = [
         ("cue_sarsa", "cue_sarsa"),
+        ("paper_qlearning", "qlearning"),
         ("baseline_climb_rule", "climb_rule"),
         ("baseline_straight", "straight"),
     ]
+    if args.only:
+        variants = [v for v in variants if v[0] in args.only]
+    table = Path(args.table) if args.table else None
     for condition in CONDITIONS:
         for variant, controller in variants:
             if variant == "baseline_straight" and condition != "still_air":
                 continue
-            for index in range(args.n):
-                s = scenario_for(
-                    condition, controller, args.seeds, index, args.timing, args.set, args.backend
-                )
-                error = ""
-                try:
-                    traj, _ = fly(
-                        s, table=Path(args.table) if controller == "cue_sarsa" and args.table else None
-                    )
-                    m = condition_metrics(traj, t_death_s=death_time_s(s))
-                except Exception as exc:  # a failed roll-out is a row, reported
-                    error, m = str(exc), {}
+            if variant == "paper_qlearning":  # the paper's learner as the learner study flies it
+                base = load_scenario(f"scenarios/{CONDITIONS[condition].scenario_file}", backend=args.backend)
+                scenarios = [rollout_scenario(seeded(base, args.seeds), i) for i in range(args.n)]
+            else:
+                scenarios = [
+                    scenario_for(condition, controller, args.seeds, i, args.timing, args.set, args.backend)
+                    for i in range(args.n)
+                ]
+                if controller == "cue_sarsa":
+                    scenarios = [with_table(s, table) for s in scenarios]
+            for index, (s, (traj, _, error)) in enumerate(
+                zip(scenarios, fly_many(scenarios, args.engine), strict=True)
+            ):
+                m = {} if traj is None else condition_metrics(traj, t_death_s=death_time_s(s))
                 rows.append(
                     {"variant": variant, "condition": condition, "rollout": index, "error": error, **m}
                 )
-                print(variant, condition, index, f"{m.get('altitude_change_m', math.nan):+.1f}", flush=True)
-    table = pd.DataFrame(rows)
+            done = [
+                r["altitude_change_m"]
+                for r in rows
+                if r["variant"] == variant and r["condition"] == condition
+            ]
+            print(variant, condition, f"median dz {np.nanmedian(done):+.1f} m", flush=True)
+    frame = pd.DataFrame(rows)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(out, index=False)
-    result = criteria(table)
+    frame.to_csv(out, index=False)
+    result = criteria(frame)
     print(result.to_string())
     result.to_csv(out.with_suffix(".criteria.csv"), index=False)
 
@@ -144,7 +190,8 @@ def main(argv=None) -> int:
     p = sub.add_parser("train")
     p.add_argument("--out", required=True)
     p.add_argument("--episodes", type=int, default=180)
-    p.add_argument("--timing", choices=("fast", "native"), default="fast")
+    p.add_argument("--timing", choices=("native", "coarse"), default="native")
+    p.add_argument("--engine", choices=("fast", "reference"), default="fast")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(handler=train)
     p = sub.add_parser("evaluate")
@@ -153,7 +200,9 @@ def main(argv=None) -> int:
     p.add_argument("--n", type=int, default=20)
     p.add_argument("--out", required=True)
     p.add_argument("--backend", default=None)
-    p.add_argument("--timing", choices=("fast", "native"), default="fast")
+    p.add_argument("--only", action="append", default=[], metavar="VARIANT", help="fly only these variants")
+    p.add_argument("--timing", choices=("native", "coarse"), default="native")
+    p.add_argument("--engine", choices=("fast", "reference"), default="fast")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(handler=evaluate)
     args = parser.parse_args(argv)

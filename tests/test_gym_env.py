@@ -462,6 +462,7 @@ def test_cue_env_same_seed_same_episode_and_a_vector_env():
     assert obs.shape == (2, 5) and np.array_equal(obs[0], runs_[0][0])
     obs, rewards, terminated, truncated, infos = vec.step(np.array([0, 6]))
     assert obs.shape == (2, 5) and np.array_equal(obs[0], runs_[0][1])
+    assert rewards.shape == terminated.shape == truncated.shape == (2,) and not terminated.any()
     assert infos["altitude_m"].shape == (2,)
 
 

@@ -10,7 +10,9 @@ hands back in still air (the learner resumes from the aircraft's bank).
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -61,3 +63,31 @@ def test_noisy_cues_and_jsbsim_are_left_to_the_readable_loop(lab):
     assert "sensor noise" in coverage.unsupported_reason(noisy)
     twin = lab.scenario("learner_young_thermal_cues", backend="jsbsim")
     assert "jsbsim" in coverage.unsupported_reason(twin)
+
+
+TRAINED_TABLE = Path(__file__).resolve().parents[2] / "docs" / "results" / "cues" / "table.json"
+ROLLOUTS = 20
+
+
+def test_the_trained_cue_learner_circles_and_climbs_in_the_young_thermal(lab):
+    """The table ``docs/learner_cues.md`` reports (``experiments/cues_study.py train``), warm-starting
+    the 20 seeded roll-outs of ``scenarios/learner_young_thermal_cues.yaml`` on the compiled point
+    mass, still learning online, against ``climb_rule`` from the same starts. The thresholds are the
+    learner study's (``soarlab.study.criteria``): the median roll-out gains altitude, and at least
+    ``GAIN_FRACTION`` of climb_rule's median gain; and it circles (mean |mu| in lift above 10 deg, the
+    learner study's regression threshold). No number is pinned."""
+    from soarlab.scenario.rollouts import rollout_scenario
+    from soarlab.study.conditions import condition_metrics
+    from soarlab.study.criteria import GAIN_FRACTION
+
+    learner = lab.scenario("learner_young_thermal_cues", f"controller.warm_start={TRAINED_TABLE}")
+    rule = lab.scenario("learner_young_thermal_cues", "controller={type: climb_rule}")
+    medians, in_lift = {}, {}
+    for name, scenario in (("learner", learner), ("climb_rule", rule)):
+        results = fast.fly([rollout_scenario(scenario, i) for i in range(ROLLOUTS)], keep_trajectory=True)
+        metrics = [condition_metrics(r.trajectory) for r in results]
+        medians[name] = float(np.median([m["altitude_change_m"] for m in metrics]))
+        in_lift[name] = float(np.mean([m["mean_abs_mu_in_lift_deg"] for m in metrics]))
+    assert in_lift["learner"] > 10.0, f"mean |mu| in lift {in_lift['learner']:.1f} deg: it does not circle"
+    assert medians["learner"] > 0.0, f"median altitude change {medians['learner']:+.1f} m: it does not climb"
+    assert medians["learner"] >= GAIN_FRACTION * medians["climb_rule"], medians
