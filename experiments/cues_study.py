@@ -182,6 +182,37 @@ def evaluate(args) -> None:
     result.to_csv(out.with_suffix(".criteria.csv"), index=False)
 
 
+def long_flight(args) -> None:
+    """``long_flight_cues.yaml``'s 20 roll-outs (its own seeds) per controller: the median altitude
+    change of the cue learner (warm-started from ``--table``, learning online), ``climb_rule`` and the
+    paper's learner (``long_flight.yaml``)."""
+    table = Path(args.table) if args.table else None
+    base = load_scenario("scenarios/long_flight_cues.yaml", args.set, backend=args.backend)
+    paper = load_scenario("scenarios/long_flight.yaml", backend=args.backend)
+    rule = load_scenario(
+        "scenarios/long_flight_cues.yaml",
+        ["controller.type=climb_rule", "controller.params={}"],
+        backend=args.backend,
+    )
+    rows = []
+    for variant, scenario in (
+        ("cue_sarsa", with_table(base, table)),
+        ("paper_qlearning", paper),
+        ("baseline_climb_rule", rule),
+    ):
+        scenarios = [rollout_scenario(scenario, i) for i in range(args.n)]
+        for index, (traj, _, error) in enumerate(fly_many(scenarios, args.engine)):
+            m = {} if traj is None else condition_metrics(traj)
+            rows.append(
+                {"variant": variant, "condition": "long_flight", "rollout": index, "error": error, **m}
+            )
+        done = [r.get("altitude_change_m", np.nan) for r in rows if r["variant"] == variant]
+        print(variant, "long_flight", f"median dz {np.nanmedian(done):+.1f} m", flush=True)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(out, index=False)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -205,6 +236,14 @@ def main(argv=None) -> int:
     p.add_argument("--engine", choices=("fast", "reference"), default="fast")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(handler=evaluate)
+    p = sub.add_parser("long")
+    p.add_argument("--table", default=None)
+    p.add_argument("--n", type=int, default=20)
+    p.add_argument("--out", required=True)
+    p.add_argument("--backend", default=None)
+    p.add_argument("--engine", choices=("fast", "reference"), default="fast")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    p.set_defaults(handler=long_flight)
     args = parser.parse_args(argv)
     np.seterr(all="ignore")
     args.handler(args)

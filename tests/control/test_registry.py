@@ -34,8 +34,12 @@ def build(name, params=None, **kwargs):
 
 
 def test_every_name_builds_a_controller_with_the_best_glide_alpha(state_factory):
-    assert controller_names() == ["climb_rule", "fixed_bank", "qlambda", "qlearning", "straight"]
+    from soarlab.aircraft.base import CalmAir
+    from soarlab.control.cue_sarsa import CueSarsaController
+
+    assert controller_names() == ["climb_rule", "cue_sarsa", "fixed_bank", "qlambda", "qlearning", "straight"]
     kinds = {
+        "cue_sarsa": CueSarsaController,
         "qlearning": QLearningController,
         "qlambda": QLambdaController,
         "straight": Straight,
@@ -45,6 +49,8 @@ def test_every_name_builds_a_controller_with_the_best_glide_alpha(state_factory)
     for name in controller_names():
         c = build(name)
         assert isinstance(c, kinds[name]) and isinstance(c, Controller)
+        if name == "cue_sarsa":  # it senses the air at its wing tips
+            c.bind_air(CalmAir(), None)
         command = c.reset(state_factory(0.0))
         assert command.alpha_rad == AIRFRAME.best_glide_alpha_rad()
         assert isinstance(c.alpha_policy, ConstantAlpha)
@@ -86,7 +92,7 @@ ALPHA_MODES = "['constant', 'damped', 'air_relative', 'air_relative_damped']"
             {},
             {},
             "controller: unknown controller 'glider_pilot'; expected one of "
-            "['climb_rule', 'fixed_bank', 'qlambda', 'qlearning', 'straight']",
+            "['climb_rule', 'cue_sarsa', 'fixed_bank', 'qlambda', 'qlearning', 'straight']",
         ),
         (
             "qlearning",
