@@ -76,7 +76,7 @@ def fly(scenario, *, table: Path | None = None):
     with tempfile.TemporaryDirectory() as tmp:
         sim.run(scenario, Path(tmp), progress=False, figures=False, flight=flight)
         traj = runs.read_trajectory(Path(tmp))
-    return traj, flight.learner.theta
+    return traj, getattr(flight.learner, "theta", np.empty(0))
 
 
 def fly_many(scenarios, engine: str):
@@ -146,7 +146,7 @@ def evaluate(args) -> None:
     if args.only:
         variants = [v for v in variants if v[0] in args.only]
     table = Path(args.table) if args.table else None
-    for condition in CONDITIONS:
+    for condition in args.condition or list(CONDITIONS):
         for variant, controller in variants:
             if variant == "baseline_straight" and condition != "still_air":
                 continue
@@ -168,7 +168,7 @@ def evaluate(args) -> None:
                     {"variant": variant, "condition": condition, "rollout": index, "error": error, **m}
                 )
             done = [
-                r["altitude_change_m"]
+                r.get("altitude_change_m", np.nan)
                 for r in rows
                 if r["variant"] == variant and r["condition"] == condition
             ]
@@ -232,6 +232,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True)
     p.add_argument("--backend", default=None)
     p.add_argument("--only", action="append", default=[], metavar="VARIANT", help="fly only these variants")
+    p.add_argument("--condition", action="append", default=[], choices=list(CONDITIONS), help="only these")
     p.add_argument("--timing", choices=("native", "coarse"), default="native")
     p.add_argument("--engine", choices=("fast", "reference"), default="fast")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")

@@ -46,6 +46,10 @@ at reset ``seed``; at each step also ``action``, ``action_applied``, ``cmd_alpha
 ``cmd_mu_rad`` (the command flown in the last period), ``energy_rate_mps`` (the unscaled rate) and
 ``control_steps`` (periods flown in the episode).
 
+A second environment, ``CueSoaringEnv`` (``soarlab/CueSoaring-v0``), flies on the compiled engine's
+arrays with one-second decisions among bank targets and the wing-span cues in the observation (its class
+docstring); ``make_cue_vector_env`` makes a Gymnasium vector environment of it.
+
 Registration: importing this module registers ``soarlab/Soaring-v0`` (``register_envs``, idempotent); its
 default ``scenario`` is ``scenarios/thermal_birth.yaml`` of the source checkout (``DEFAULT_SCENARIO``); in
 an installation without the checkout, pass ``scenario=`` to ``gymnasium.make``.

@@ -79,7 +79,7 @@ class CueSarsaConfig:
     dw_levels: int = 3
     dw_width_mps: float = 0.04
     climb_levels: int = 3
-    climb_width_mps: float = 0.5
+    climb_width_mps: float = 0.2
     epsilon: float = 0.05
     learning_rate: float = 0.1
     discount: float = 0.9
