@@ -67,7 +67,11 @@ def figure(frame: pd.DataFrame, out: Path) -> None:
                 ax.set_xticks(
                     range(1, len(names) + 1), [n.replace("baseline_", "") for n in names], rotation=20
                 )
-            ax.axhline(0.0, color="grey", linewidth=0.8)
+                ax.axhline(0.0, color="grey", linewidth=0.8)
+            else:
+                ax.text(0.5, 0.5, "not flown", ha="center", va="center", transform=ax.transAxes)
+                ax.set_xticks([])
+                ax.set_yticks([])
             ax.set_title(f"{condition} ({backend})")
             ax.set_ylabel("altitude change (m)")
     fig.tight_layout()
