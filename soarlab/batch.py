@@ -99,6 +99,14 @@ def _final_theta_norm(run_dir: Path) -> float:
 # -- building a flight, the same way for every command --------------------------------------------------
 
 
+def bind_flight(flight) -> None:
+    """``soarlab.control.cue_sarsa.bind_flight``: the flight's wind field and cue-noise stream to a
+    controller that senses the air (``soarlab.sim.build`` does not bind it)."""
+    from soarlab.control.cue_sarsa import bind_flight as bind
+
+    bind(flight)
+
+
 def _first_step(scenario: Scenario) -> None:
     """Reset a throwaway copy of the flight and fly its first control step: whatever fails there (a
     trim, a backend's step) fails now, before anything is written. The copy has its own random
@@ -107,6 +115,7 @@ def _first_step(scenario: Scenario) -> None:
     from soarlab.aircraft.base import FlightStatus
 
     trial = sim.build(scenario)
+    bind_flight(trial)
     state = trial.aircraft.reset(trial.initial)
     command = trial.controller.reset(state)
     if state.status is not FlightStatus.FLYING:
@@ -132,6 +141,7 @@ def build_flight(scenario: Scenario, origins: Mapping[str, str] | None = None, *
     try:
         check_warm_start(scenario)
         flight = sim.build(scenario)
+        bind_flight(flight)  # a controller that senses the air (the cue learner's wing tips)
         check_physics_step(scenario, flight.aircraft)
         if trial:
             _first_step(scenario)

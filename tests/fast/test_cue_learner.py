@@ -16,8 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from soarlab import fast, runs, sim
-from soarlab.control.cue_sarsa import bind_flight
+from soarlab import batch, fast, runs, sim
 from soarlab.fast import coverage
 
 CASES = {
@@ -27,9 +26,9 @@ CASES = {
 
 
 def reference_run(flown, out_dir) -> None:
-    """``sim.run`` with the cue learner bound to the flight's air, as the engine flies it."""
-    flight = sim.build(flown)
-    bind_flight(flight)
+    """``sim.run`` of the flight ``soarlab run`` builds (``batch.build_flight``, which binds the cue
+    learner to the flight's air)."""
+    flight = batch.build_flight(flown)
     out_dir.mkdir()
     sim.run(flown, out_dir, progress=False, figures=False, flight=flight)
 
