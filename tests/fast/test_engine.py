@@ -13,7 +13,7 @@ from soarlab import batch, fast, runs, sim
 from soarlab.atmosphere.lanes import LANE_COLUMNS, T_BIRTH, T_DEATH, VX, XA, YA
 from soarlab.control import registry
 from soarlab.errors import ParameterError
-from soarlab.fast import engine
+from soarlab.fast import coverage, engine
 
 
 def _frames_equal(a: pd.DataFrame, b: pd.DataFrame) -> None:
@@ -87,7 +87,7 @@ def test_scenarios_it_does_not_cover_are_refused_by_name(lab, monkeypatch):
             )
     assert fast.unsupported_reason(lab.scenario("thermal_birth", backend="jsbsim")) is None
     refusal = "fast engine: cannot fly scenario 'thermal_birth': controller 'level' "
-    refusal += "(the fast engine flies qlearning, straight, fixed_bank, climb_rule, qlambda)"
+    refusal += f"(the fast engine flies {', '.join(coverage.FLOWN_CONTROLLERS)})"
     with pytest.raises(ParameterError, match=re.escape(refusal)):
         fast.fly([plug_in])
 

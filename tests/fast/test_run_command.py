@@ -12,6 +12,7 @@ import pytest
 from soarlab import fast, runs
 from soarlab.cli import main
 from soarlab.control import registry
+from soarlab.fast import coverage
 from soarlab.fast.engine import DEFAULT_CHUNK_STEPS
 
 SCENARIOS = Path(__file__).parents[2] / "scenarios"
@@ -48,7 +49,7 @@ def test_a_scenario_the_fast_engine_cannot_fly_is_refused_before_writing(tmp_pat
     assert code == 2
     assert (
         "--engine fast: cannot fly scenario 'thermal_birth': controller 'level' (the fast engine "
-        "flies qlearning, straight, fixed_bank, climb_rule, qlambda); use --engine reference"
+        f"flies {', '.join(coverage.FLOWN_CONTROLLERS)}); use --engine reference"
     ) in capsys.readouterr().err
     assert not out.exists()
 
