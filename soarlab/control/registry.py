@@ -10,6 +10,10 @@ given by keywords: ``alpha_mode`` ``"constant"`` (default), ``"damped"`` (``Gamm
 ``alpha_rad`` (default: the airframe's best-glide alpha), ``alpha_damping_gain_s`` (default 0.2 s) and
 ``alpha_authority_rad`` (default 3 deg), or a ready ``alpha_policy`` object.
 
+``ekf_thermal`` (``EkfThermalConfig``'s fields) and ``oracle`` (``OracleConfig``'s) need the airframe
+(their polar); ``oracle`` also reads the thermal field, given as ``field`` (or bound later with
+``Oracle.bind_field``).
+
 ``qlearning`` needs ``rng``, its exploration Generator (``seeding.generator(seed, "exploration")``);
 a warm start is ``controller.load_theta(path)``.
 """
@@ -56,6 +60,7 @@ def build_controller(
     alpha_damping_gain_s: float | None = None,
     alpha_authority_rad: float | None = None,
     alpha_policy: AlphaPolicy | None = None,
+    field: Any = None,
 ) -> Controller:
     """Build the named controller with its alpha policy (see the module docstring)."""
     try:
@@ -74,7 +79,10 @@ def build_controller(
                 damping_gain_s=alpha_damping_gain_s,
                 authority_rad=alpha_authority_rad,
             )
-        return factory(dict(params or {}), alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s)
+        extra = _EXTRA_INPUTS.get(name, lambda **_: {})(airframe=airframe, field=field)
+        return factory(
+            dict(params or {}), alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s, **extra
+        )
     except ParameterError as error:
         raise ParameterError(f"controller {name!r}: {error}") from None
 
@@ -153,6 +161,34 @@ CONTROLLERS: dict[str, Callable[..., Controller]] = {
     "fixed_bank": _build_fixed_bank,
     "climb_rule": _build_climb_rule,
 }
+
+
+# --- the thermalling baselines: ekf_thermal (causal) and oracle (reads the field: an upper bound) ----
+
+
+def _build_ekf_thermal(params: dict[str, Any], *, alpha_policy, rng, control_dt_s, airframe) -> Controller:
+    from soarlab.control.ekf_thermal import EkfThermal, EkfThermalConfig
+
+    config = _config(EkfThermalConfig, params)
+    return EkfThermal(config, alpha_policy=alpha_policy, control_dt_s=control_dt_s, airframe=airframe)
+
+
+def _build_oracle(params: dict[str, Any], *, alpha_policy, rng, control_dt_s, airframe, field) -> Controller:
+    from soarlab.control.oracle import Oracle, OracleConfig
+
+    config = _config(OracleConfig, params)
+    return Oracle(
+        config, alpha_policy=alpha_policy, control_dt_s=control_dt_s, airframe=airframe, field=field
+    )
+
+
+CONTROLLERS["ekf_thermal"] = _build_ekf_thermal
+CONTROLLERS["oracle"] = _build_oracle
+_EXTRA_INPUTS: dict[str, Callable[..., dict[str, Any]]] = {
+    "ekf_thermal": lambda *, airframe, field: {"airframe": airframe},
+    "oracle": lambda *, airframe, field: {"airframe": airframe, "field": field},
+}
+"""What a controller needs besides the common inputs: the airframe (its polar), the field (the oracle)."""
 
 
 def _config(cls: type, params: Mapping[str, Any]) -> Any:

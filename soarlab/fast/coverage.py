@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from soarlab.scenario.schema import Scenario
 
-FLOWN_CONTROLLERS = ("qlearning", "straight", "fixed_bank", "climb_rule")
+FLOWN_CONTROLLERS = ("qlearning", "straight", "fixed_bank", "climb_rule", "ekf_thermal", "oracle")
 """The controllers with kernels (``soarlab.fast.layout.CONTROLLERS``, which a test holds equal)."""
 
 

@@ -66,6 +66,8 @@ SUMMARY_COLUMNS: Final = (
 )  # fmt: skip
 """The log columns ``soarlab.metrics.summarise`` reads: always kept (72 bytes per logged row), so that a
 roll-out's summary is ``summarise`` of its own decimated log even when the log itself is not kept."""
+ORACLE_MAX_THERMALS: Final = 9
+"""The oracle's thermal table lies in the learner's scratch ``F`` (9 rows): at most 9 lanes."""
 _LANE_MARGIN_S: Final = 1.0
 """Thermal lanes reach this far past the flight's end (the last RK4 stages look ahead by one step)."""
 
@@ -459,7 +461,7 @@ def _params(rollout: _Rollout) -> np.ndarray:
         "ambient_up_mps": wind.ambient_wind_mps[2],
         "has_noise": int(noise.horizontal_std_mps > 0.0 or noise.vertical_std_mps > 0.0),
         "inv_noise_dt": 1.0 / wind.noise_dt_s,
-        **_controller_values(learner, scenario.controller.type),
+        **_controller_values(learner, scenario.controller.type, wind),
         "alpha_mode": policy.mode,
         "alpha_0_rad": policy.alpha_0_rad,
         "alpha_k_q_s": policy.k_q_s,
@@ -488,9 +490,22 @@ def _params(rollout: _Rollout) -> np.ndarray:
     return record
 
 
-def _controller_values(controller: Any, name: str) -> dict[str, float]:
+def _controller_values(controller: Any, name: str, field: ThermalField | None = None) -> dict[str, Any]:
     """The controller's part of ``layout.PARAMS``: its code and the parameters its kernels take."""
-    values: dict[str, float] = {"controller": CONTROLLERS.index(name)}
+    from soarlab.control.ekf_thermal import EkfThermal
+    from soarlab.control.oracle import Oracle
+
+    values: dict[str, Any] = {"controller": CONTROLLERS.index(name)}
+    if isinstance(controller, EkfThermal):
+        return values | {"ekf_params": controller.parameters}
+    if isinstance(controller, Oracle):
+        lanes = 0 if field is None else len(field.scripted) + field.n_thermals
+        if lanes > ORACLE_MAX_THERMALS:
+            raise ParameterError(
+                f"fast engine: the oracle reads at most {ORACLE_MAX_THERMALS} thermals (its table is the "
+                f"learner's 9-row scratch), the scenario has {lanes}; fly it on the reference engine"
+            )
+        return values | {"oracle_params": controller.parameters}
     if isinstance(controller, QLearningController):
         config = controller.config
         gains = config.scales().gains()

@@ -171,7 +171,7 @@ def begin(params, st, fb, ib, t, x, y, z, values, wn, we, wu, status, alpha_air,
     s.step = 0
     fk._guard_reset(
         p, s, _v1(fb, ib, THETA), _v1(fb, ib, PHI_PREV), _v2(fb, ib, F), _v1(fb, ib, Q), _v1(fb, ib, EFF),
-        _v1(fb, ib, UNIFORMS),
+        _v1(fb, ib, UNIFORMS), _v3(fb, ib, LANES), _v1(ib, ib, GEN),
     )  # fmt: skip
     _record(params, st, fb, ib, True)
     if s.error or p.n_steps == 0 or s.status != FLYING:  # a start already ended: no step is flown
@@ -226,7 +226,7 @@ def after_run(
     ints[I_SUB] = 0
     fk._guard_act(
         p, s, _v1(fb, ib, THETA), _v1(fb, ib, PHI_PREV), _v2(fb, ib, F), _v1(fb, ib, Q), _v1(fb, ib, EFF),
-        _v1(fb, ib, UNIFORMS),
+        _v1(fb, ib, UNIFORMS), _v3(fb, ib, LANES), _v1(ib, ib, GEN),
     )  # fmt: skip
     if s.error:  # the controller failed (non-finite Q-values, say): sim.fly's finally logs the state
         return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib, False)

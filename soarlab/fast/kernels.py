@@ -53,6 +53,7 @@ from soarlab.atmosphere.lifecycle import point_life
 from soarlab.control.alpha import alpha_command
 from soarlab.control.arena import steer_to_centre
 from soarlab.control.baselines import climb_rule_bank, climb_rule_smooth
+from soarlab.control.ekf_thermal import M_MODE, M_NETTO, M_RESYNC, M_X, ekf_thermal_act
 from soarlab.control.features import (
     clip,
     effective_increments,
@@ -64,6 +65,24 @@ from soarlab.control.features import (
     td_step,
     tie_count,
 )
+from soarlab.control.oracle import (
+    N_BANK,
+    N_CIRCLING,
+    N_CLIMB,
+    N_RADIUS,
+    oracle_act,
+    oracle_due,
+)
+from soarlab.control.oracle import N_RESYNC as O_RESYNC
+from soarlab.control.oracle import T_BIRTH as O_BIRTH
+from soarlab.control.oracle import T_C as O_C
+from soarlab.control.oracle import T_DEATH as O_DEATH
+from soarlab.control.oracle import T_VX as O_VX
+from soarlab.control.oracle import T_VY as O_VY
+from soarlab.control.oracle import T_WSTAR as O_WSTAR
+from soarlab.control.oracle import T_X as O_X
+from soarlab.control.oracle import T_Y as O_Y
+from soarlab.control.oracle import T_ZI as O_ZI
 from soarlab.fast.layout import (
     A_C,
     A_INV_ZI,
@@ -78,6 +97,7 @@ from soarlab.fast.layout import (
     A_Y,
     A_ZI,
     CLIMB_RULE,
+    EKF_THERMAL,
     ERR_COMMAND,
     ERR_INITIAL,
     ERR_NOISE,
@@ -94,8 +114,10 @@ from soarlab.fast.layout import (
     H_WBAR,
     HALF_LIFE,
     INV_ZI,
+    LANE_COLUMNS,
     N_FEATURES,
     NON_FINITE,
+    ORACLE,
     QLEARNING,
     RATE,
     T_BIRTH,
@@ -632,10 +654,13 @@ def _climb_rule_start(s) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
+def _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen) -> None:
     """The roll-out's controller's ``reset``."""
     if p.controller == QLEARNING:
         _learner_reset(p, s, theta, phi_prev, F, q, eff, uniforms)
+        return
+    if p.controller == EKF_THERMAL or p.controller == ORACLE:
+        _thermalling_reset(p, s, F, lanes, gen)
         return
     if p.controller == CLIMB_RULE:
         _climb_rule_start(s)
@@ -643,10 +668,13 @@ def _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
+def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen) -> None:
     """The roll-out's controller's ``act``."""
     if p.controller == QLEARNING:
         _learner_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+        return
+    if p.controller == EKF_THERMAL or p.controller == ORACLE:
+        _thermalling_act(p, s, F, lanes, gen)
         return
     if p.controller == CLIMB_RULE:
         if s.resync:
@@ -658,11 +686,89 @@ def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _controller_pause(p, s) -> None:
-    """The roll-out's controller's ``pause``: the guard flies (the climb rule restarts on return)."""
+    """The roll-out's controller's ``pause``: the guard flies (the climb rule, ``ekf_thermal`` and the
+    oracle restart on return)."""
     if p.controller == QLEARNING:
         _learner_pause(s)
     elif p.controller == CLIMB_RULE:
         s.resync = 1
+    elif p.controller == EKF_THERMAL:
+        s.ekf_memory[M_RESYNC] = 1.0
+    elif p.controller == ORACLE:
+        s.oracle_memory[O_RESYNC] = 1.0
+
+
+# ---------------------------------------------------------------------------------------------------
+# The thermalling baselines (control.ekf_thermal, control.oracle): one kernel a step each, on their own
+# memory and parameter arrays; the oracle reads the thermals through ``_oracle_table``.
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _oracle_table(lanes: np.ndarray, gen: np.ndarray, t: float, table: np.ndarray) -> int:
+    """The thermals present at ``t`` as ``oracle.TABLE_COLUMNS`` rows of ``table`` (as
+    ``Oracle.thermal_table`` reads them off ``ThermalField.thermals_at``), lane by lane: how many. The
+    lanes' pointers are not moved (the field's own bookkeeping keeps them)."""
+    n = 0
+    for lane in range(lanes.shape[0]):
+        g = gen[lane]
+        while lanes[lane, g, T_DEATH] <= t:
+            g += 1
+        if lanes[lane, g, T_BIRTH] > t:
+            continue
+        row = table[n]
+        row[O_X] = lanes[lane, g, XA] + lanes[lane, g, VX] * t
+        row[O_Y] = lanes[lane, g, YA] + lanes[lane, g, VY] * t
+        row[O_VX] = lanes[lane, g, VX]
+        row[O_VY] = lanes[lane, g, VY]
+        row[O_WSTAR] = lanes[lane, g, WSTAR]
+        row[O_ZI] = lanes[lane, g, ZI]
+        row[O_C] = point_life(
+            t, lanes[lane, g, TMID], lanes[lane, g, HALF_LIFE], lanes[lane, g, D], lanes[lane, g, RATE]
+        )
+        row[O_BIRTH] = lanes[lane, g, T_BIRTH]
+        row[O_DEATH] = lanes[lane, g, T_DEATH]
+        n += 1
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _thermalling_act(p, s, F, lanes, gen) -> None:
+    """``EkfThermal.act`` or ``Oracle.act`` (``F``, the learner's scratch, holds the oracle's table)."""
+    if p.controller == EKF_THERMAL:
+        s.mu_cmd_rad = ekf_thermal_act(
+            s.ekf_memory, p.ekf_params, s.t_s, s.x_m, s.y_m, s.z_m, s.chi_rad, s.airspeed_mps, s.mu_rad,
+            s.energy_rate_mps, s.zdot_mps, s.wind_north_mps, s.wind_east_mps,
+        )  # fmt: skip
+        s.alpha_cmd_rad = _alpha(p, s)
+    else:
+        m = s.oracle_memory
+        plan = oracle_due(m)
+        n = _oracle_table(lanes, gen, s.t_s, F) if plan else 0
+        s.mu_cmd_rad, alpha_0 = oracle_act(
+            m, p.oracle_params, F, n, plan, s.t_s, s.x_m, s.y_m, s.z_m, s.chi_rad, s.airspeed_mps, s.mu_rad,
+            p.alpha_0_rad,
+        )  # fmt: skip
+        s.alpha_cmd_rad = alpha_command(
+            p.alpha_mode, alpha_0, p.alpha_k_q_s, p.alpha_authority_rad, s.gammadot_radps, s.alpha_air_rad,
+            s.alpha_rad, s.V_mps, s.gamma_rad, s.chi_rad, s.mu_rad, s.wind_north_mps, s.wind_east_mps,
+            s.wind_up_mps,
+        )  # fmt: skip
+    s.beta_cmd_rad = 0.0
+    s.cmd_alpha_rad = s.alpha_cmd_rad
+    s.cmd_beta_rad = 0.0
+    s.cmd_mu_rad = s.mu_cmd_rad
+
+
+@njit(cache=True, error_model="numpy")
+def _thermalling_reset(p, s, F, lanes, gen) -> None:
+    """``EkfThermal.reset`` or ``Oracle.reset``: clear the memory, resync, act."""
+    if p.controller == EKF_THERMAL:
+        s.ekf_memory[:] = 0.0
+        s.ekf_memory[M_RESYNC] = 1.0
+    else:
+        s.oracle_memory[:] = 0.0
+        s.oracle_memory[O_RESYNC] = 1.0
+    _thermalling_act(p, s, F, lanes, gen)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -697,30 +803,30 @@ def _take_over(p, s) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
+def _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen) -> None:
     """``ArenaGuard.reset``."""
     s.guard_active = 0
-    _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms)
+    _controller_reset(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen)
     if _distance(p, s) > p.arena_radius_m and p.guard_enabled:
         _take_over(p, s)
 
 
 @njit(cache=True, error_model="numpy")
-def _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms) -> None:
+def _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen) -> None:
     """``ArenaGuard.act``."""
     r = _distance(p, s)
     if not p.guard_enabled:
-        _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+        _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen)
     elif s.guard_active:
         if r < p.enter_radius_m:
             s.guard_active = 0
-            _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+            _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen)
         else:
             _steer(p, s)
     elif r > p.arena_radius_m:
         _take_over(p, s)
     else:
-        _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+        _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -770,6 +876,22 @@ def _record(p, s, theta, force, traj, traj_n, theta_log, theta_n, therm, therm_n
             row[23] = s.climb_smoothed_mps
             row[24] = float(s.circling)
             c = 25
+        elif p.controller == EKF_THERMAL:  # ekf_thermal.LOG_FIELDS
+            m = s.ekf_memory
+            row[23] = m[M_NETTO]
+            row[24] = m[M_MODE]
+            row[25] = m[M_X]
+            row[26] = m[M_X + 1]
+            row[27] = m[M_X + 2]
+            row[28] = m[M_X + 3]
+            c = 29
+        elif p.controller == ORACLE:  # oracle.LOG_FIELDS
+            m = s.oracle_memory
+            row[23] = m[N_CIRCLING]
+            row[24] = m[N_CLIMB]
+            row[25] = m[N_RADIUS]
+            row[26] = m[N_BANK]
+            c = 27
         row[c] = s.mu_cmd_rad
         row[c + 1] = s.beta_cmd_rad
         row[c + 2] = s.alpha_cmd_rad
@@ -812,7 +934,7 @@ def _advance(
                 s.error = ERR_INITIAL
             s.done = 1
             return
-        _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms)
+        _guard_reset(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen)
         _record(p, s, theta, True, traj, traj_n, theta_log, theta_n, therm, therm_n)
         if s.error or p.n_steps == 0 or s.status != FLYING:  # a start already ended: no step is flown
             s.done = 1
@@ -827,7 +949,7 @@ def _advance(
                 break
         logged = False
         if s.status == FLYING and not s.error:
-            _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms)
+            _guard_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen)
             if not s.error:
                 _record(p, s, theta, False, traj, traj_n, theta_log, theta_n, therm, therm_n)
                 logged = s.step % p.log_every == 0
@@ -884,11 +1006,13 @@ def decide_many(params, st, theta, phi_prev, uniforms, F, q, eff, n: int, dt_s: 
     control period costs the controller, for the benchmarks."""
     p = params[0]
     s = st[0]
+    no_lanes = np.full((0, 1, len(LANE_COLUMNS)), np.inf)  # the learner reads no thermals
+    no_gen = np.zeros(0, dtype=np.int64)
     for _ in range(n):
         s.t_s += dt_s
         s.energy_height_m += 1e-3
         s.u_next = 0
         _guard_act(
             p, s, _borrowed(theta[0]), _borrowed(phi_prev[0]), _borrowed(F[0]), _borrowed(q[0]),
-            _borrowed(eff[0]), _borrowed(uniforms[0]),
+            _borrowed(eff[0]), _borrowed(uniforms[0]), no_lanes, no_gen,
         )  # fmt: skip

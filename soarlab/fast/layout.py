@@ -21,6 +21,11 @@ from soarlab.aircraft.base import (
     ZERO_SPEED_CODE,
 )
 
+# The thermalling baselines keep their parameters and memory as flat arrays, in their kernels' own
+# layouts (``ekf_thermal.PARAMETERS``/``MEMORY``, ``oracle.PARAMETERS``/``MEMORY``).
+from soarlab.control import ekf_thermal as _ekf
+from soarlab.control import oracle as _oracle
+
 _F = np.float64
 _I = np.int64
 
@@ -79,6 +84,8 @@ PARAMS: Final = np.dtype(
         ("climb_threshold_mps", _F),
         ("climb_gain", _F),
         ("climb_max_step_rad", _F),
+        ("ekf_params", _F, (len(_ekf.PARAMETERS),)),
+        ("oracle_params", _F, (len(_oracle.PARAMETERS),)),
         # Alpha policy.
         ("alpha_mode", _I),
         ("alpha_0_rad", _F),
@@ -156,6 +163,9 @@ ROLLOUT: Final = np.dtype(
         # Climb rule.
         ("climb_smoothed_mps", _F),
         ("circling", _I),
+        # The thermalling baselines' memory.
+        ("ekf_memory", _F, (_ekf.N_MEMORY,)),
+        ("oracle_memory", _F, (_oracle.N_MEMORY,)),
         # Arena guard.
         ("guard_active", _I),
         ("turn_sign", _I),
@@ -206,9 +216,9 @@ its current generation's height constants, and its values at the point asked."""
 A_C, A_R, A_WBAR, A_R2BAR, A_SWD, A_LIFE, A_X, A_Y, A_INV_ZI, A_ZI, A_WSTAR, A_PRESENT = range(12)
 H_WBAR, H_R2BAR, H_SWD, H_FLAG, H_COVER, H_NUMER, H_NEAR = range(12, len(ACTING_ROWS))
 
-CONTROLLERS: Final = ("qlearning", "straight", "fixed_bank", "climb_rule")
+CONTROLLERS: Final = ("qlearning", "straight", "fixed_bank", "climb_rule", "ekf_thermal", "oracle")
 """The controllers the engine flies, by code (``PARAMS.controller``)."""
-QLEARNING, STRAIGHT, FIXED_BANK, CLIMB_RULE = range(len(CONTROLLERS))
+QLEARNING, STRAIGHT, FIXED_BANK, CLIMB_RULE, EKF_THERMAL, ORACLE = range(len(CONTROLLERS))
 _GUARD_COLUMNS = ("mu_cmd_rad", "beta_cmd_rad", "alpha_cmd_rad", "guard_active", "arena_distance_m")
 CONTROLLER_COLUMNS: Final = {
     "qlearning": (
@@ -218,6 +228,8 @@ CONTROLLER_COLUMNS: Final = {
     "straight": _GUARD_COLUMNS,
     "fixed_bank": _GUARD_COLUMNS,
     "climb_rule": ("climb_smoothed_mps", "circling", *_GUARD_COLUMNS),
+    "ekf_thermal": (*_ekf.LOG_FIELDS, *_GUARD_COLUMNS),
+    "oracle": (*_oracle.LOG_FIELDS, *_GUARD_COLUMNS),
 }  # fmt: skip
 """``ArenaGuard(controller).log_fields()`` keys, in order, for each controller."""
 

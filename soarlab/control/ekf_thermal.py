@@ -1,0 +1,425 @@
+"""``ekf_thermal``: a thermalling controller after ArduPilot's ArduSoar (Tabor, Guilliard, Kolobov 2018).
+
+It cruises wings level at the alpha policy's alpha (best glide by default) until the netto variometer
+(``soarlab.control.variometer``) says the air rises, then circles around the centre of a Gaussian
+updraft ``w = W exp(-r^2 / R^2)`` that an extended Kalman filter estimates from the netto readings and
+the glider's position, and leaves when the estimate says the thermal no longer pays.
+
+The filter (``ekf_update``, ArduPilot's ``ExtendedKalmanFilter::update``): state ``[W, R, x, y]``
+(strength, radius, centre north and east), identity dynamics plus the thermal's drift, process noise
+``Q = diag(q1^2, q2^2, q2^2, q2^2)``, one scalar measurement (netto) with variance ``r^2``; predict
+``x += drift``, ``P += Q``; Jacobian ``H = dh/dX`` of ``h = W exp(-d^2/R^2)``; gain
+``K = P H' / (H P H' + r^2)``; ``X += K (z - h)``; ``R >= R_floor``; ``P -= K (P H')'``, symmetrised.
+
+Each choice, its ArduPilot starting value (ArduPlane's ``SOAR_*`` parameters and ``AP_Soaring``'s
+constants), and where this differs:
+
+- Filter noise: ``q1 = 0.001`` m/s (``SOAR_Q1``), ``q2 = 0.03`` m (``SOAR_Q2``), ``r = 0.45`` m/s
+  (``SOAR_R``); initial covariance ``diag(0.0049, 400, 400, 400)`` (``INITIAL_STRENGTH_COVARIANCE``,
+  ``INITIAL_RADIUS_COVARIANCE``, ``INITIAL_POSITION_COVARIANCE``). Same values.
+- Update rate: ArduPlane runs the soaring update at 50 Hz (its scheduler); here every
+  ``ekf_period_s = 0.02`` s, so ArduPilot's per-update noise values keep their meaning at the 1 kHz
+  control rate.
+- Initial state: ``W`` = the trigger value (the filtered netto, as ArduPilot's ``get_trigger_value``),
+  ``R = 80`` m (``INITIAL_THERMAL_RADIUS``), centre 5 m ahead (``SOAR_DIST_AHEAD``). Same.
+- Radius floor: 40 m in ArduPilot's update. Here ``radius_floor_m = 10`` m, Allen's own floor of the
+  outer radius: a 1.5 m model glider circles at 30-60 m, and the thermals here have cores of 15-40 m,
+  so a 40 m floor would forbid the very estimates it has to make. This is the one deliberate change.
+- Drift: ArduPilot shifts the centre by the wind estimate times ``dt`` times ``climb / W``; here by the
+  measured horizontal wind times ``dt``. The field's thermals drift at their own speeds, which no
+  on-board sensor sees; the position noise ``q2`` has to absorb that (a drift of 0.5 m/s is 0.01 m per
+  50 Hz update, within ``q2``).
+- Entry: after at least ``min_cruise_s = 10`` s of cruise (``SOAR_MIN_CRSE_S``), when the trigger
+  value minus the expected sink in a thermalling turn exceeds ``vspeed = 0.7`` m/s (``SOAR_VSPEED``).
+  The trigger value is netto smoothed exponentially with a 0.67 s time constant: ArduPilot's older
+  ``TE_FILT = 0.03`` per 50 Hz update. The expected thermalling sink is the polar's at the current
+  airspeed and the thermalling bank (``Variometer::_expected_thermalling_sink``). Same.
+- Exit: after at least ``min_thermal_s = 20`` s (``SOAR_MIN_THML_S``), when the "thermalability"
+  ``W exp(-(r_loiter / R)^2) - expected sink`` falls below ``vspeed`` (ArduPilot's McCready stub), or
+  the glider is below its entry height, or its smoothed climb is negative (``ALT_LOST``). Same; the
+  climb smoothing is ArduPilot's low-pass at ``1 / (3 tau)`` Hz, ``tau`` the time of one circle, which
+  is the time constant ``3 r_loiter / V``.
+- Circle: bank 30 deg (``SOAR_THML_BANK``), radius ``V^2 / (g tan(bank))`` at the current airspeed
+  (``get_thermalling_radius``), around the EKF centre low-passed with the same ``3 r_loiter / V``
+  time constant (ArduPilot's ``_position_x_filter``), always turning right. ArduPilot flies the loiter
+  with its L1 controller; here a course law (``circle_bank_target``) does: the course is the circle's
+  tangent turned ``atan(k_r (d - r) / r)`` towards the centre, the turn rate is the circle's own plus
+  ``k_chi`` times the course error, and the bank is the coordinated-turn bank of that rate, at most
+  ``bank_max_deg = 50``.
+- Speed: ArduPilot holds an airspeed (``SOAR_THML_ARSPD = 0``: the cruise airspeed) through TECS;
+  here the alpha policy holds best-glide alpha throughout (so the airspeed in a bank rises as
+  ``1 / sqrt(cos mu)``), and the cruise between thermals is wings level at best glide (ArduPilot
+  cruises its mission at the cruise airspeed, or speed-to-fly with ``SOAR_CRSE_ARSPD = -1``).
+- Roll rate: the bank command moves at most ``bank_rate_dps = 20`` deg/s (ArduPilot's roll limits
+  are the airframe's tuning, not a soaring parameter).
+
+Altitude limits (``SOAR_ALT_MAX``/``MIN``/``CUTOFF``) and the motor have no counterpart here (gliders
+without motors, no altitude ceiling but the thermal's own). When the arena guard flies (``pause``), the
+controller restarts in cruise on its return.
+
+Everything a step does is one kernel, ``ekf_thermal_act``, on a flat memory array (``MEMORY``) and a
+flat parameter array (``PARAMETERS``): this class and the compiled engine (``soarlab.fast``) call the
+same kernel on the same arrays, so both fly the same bits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Final
+
+import numpy as np
+
+from soarlab.aircraft.base import AircraftState, Command
+from soarlab.aircraft.kinematics import wrap_angle_rad
+from soarlab.control.alpha import AlphaPolicy
+from soarlab.control.variometer import PolarCoefficients, netto_mps, polar_sink_mps
+from soarlab.errors import ParameterError, check_finite, check_positive
+from soarlab.numerics import kernel
+from soarlab.units import G_MPS2, RAD_PER_DEG
+
+CRUISE, THERMAL = 0, 1
+"""Modes (``MEMORY``'s ``mode``)."""
+
+PARAMETERS: Final = (
+    "control_dt_s", "ekf_steps", "vspeed_mps", "q_strength_var", "q_position_var", "r_var",
+    "p_strength_var", "p_radius_var", "p_position_var", "initial_radius_m", "radius_floor_m",
+    "distance_ahead_m", "min_thermal_s", "min_cruise_s", "thermal_bank_rad", "max_bank_step_rad",
+    "trigger_gain", "polar_K", "polar_CD0", "polar_CdL", "polar_CLmin", "polar_k", "radial_gain",
+    "course_gain_per_s", "bank_max_rad",
+)  # fmt: skip
+"""The entries of the parameter array ``ekf_thermal_act`` takes, in order."""
+(
+    E_DT, E_EKF_STEPS, E_VSPEED, E_Q_W, E_Q_XY, E_R, E_P_W, E_P_R, E_P_XY, E_R_INIT, E_R_FLOOR, E_AHEAD,
+    E_MIN_THERMAL, E_MIN_CRUISE, E_BANK, E_MAX_STEP, E_TRIGGER_GAIN, E_K, E_CD0, E_CDL, E_CLMIN, E_KIND,
+    E_RADIAL_GAIN, E_COURSE_GAIN, E_BANK_MAX,
+) = range(len(PARAMETERS))  # fmt: skip
+
+MEMORY: Final = (
+    "mode", "t_mode_start_s", "trigger_mps", "netto_mps", "climb_mps", "z_start_m", "centre_x_m",
+    "centre_y_m", "mu_cmd_rad", "countdown", "resync", "thermalability_mps",
+    "W", "R", "X", "Y", *(f"P{i}{j}" for i in range(4) for j in range(4)),
+)  # fmt: skip
+"""The entries of the memory array: mode and timers, the filters, the bank command, then the EKF's
+state ``[W, R, x, y]`` and its covariance, row by row."""
+(
+    M_MODE, M_T_START, M_TRIGGER, M_NETTO, M_CLIMB, M_Z_START, M_CX, M_CY, M_MU_CMD, M_COUNTDOWN, M_RESYNC,
+    M_THERMALABILITY,
+) = range(12)  # fmt: skip
+M_X: Final = 12
+M_P: Final = 16
+N_MEMORY: Final = len(MEMORY)
+
+LOG_FIELDS: Final = ("netto_mps", "circling", "ekf_strength_mps", "ekf_radius_m", "ekf_x_m", "ekf_y_m")
+"""The controller's own log columns (then the commands), as ``log_fields`` gives them."""
+
+
+@dataclass(frozen=True, slots=True)
+class EkfThermalConfig:
+    """The controller's parameters; the module docstring gives each one's ArduPilot value."""
+
+    vspeed_mps: float = 0.7
+    q1_mps: float = 0.001
+    q2_m: float = 0.03
+    r_mps: float = 0.45
+    initial_strength_var: float = 0.0049
+    initial_radius_var: float = 400.0
+    initial_position_var: float = 400.0
+    initial_radius_m: float = 80.0
+    radius_floor_m: float = 10.0
+    distance_ahead_m: float = 5.0
+    min_thermal_s: float = 20.0
+    min_cruise_s: float = 10.0
+    thermal_bank_deg: float = 30.0
+    bank_max_deg: float = 50.0
+    bank_rate_dps: float = 20.0
+    ekf_period_s: float = 0.02
+    trigger_tau_s: float = 0.02 / 0.03
+    radial_gain: float = 1.0
+    course_gain_per_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_finite("vspeed_mps", self.vspeed_mps)
+        for name in (
+            "q1_mps", "q2_m", "r_mps", "initial_strength_var", "initial_radius_var", "initial_position_var",
+            "initial_radius_m", "radius_floor_m", "bank_rate_dps", "ekf_period_s", "trigger_tau_s",
+            "radial_gain", "course_gain_per_s",
+        ):  # fmt: skip
+            check_positive(name, getattr(self, name))
+        for name in ("distance_ahead_m", "min_thermal_s", "min_cruise_s"):
+            if not check_finite(name, getattr(self, name)) >= 0.0:
+                raise ParameterError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
+        for name in ("thermal_bank_deg", "bank_max_deg"):
+            if not 0.0 < check_finite(name, getattr(self, name)) < 80.0:
+                raise ParameterError(f"{name}: must be in (0, 80) deg, got {getattr(self, name)!r}")
+        if self.thermal_bank_deg > self.bank_max_deg:
+            raise ParameterError(
+                f"thermal_bank_deg: must be <= bank_max_deg ({self.bank_max_deg}), "
+                f"got {self.thermal_bank_deg!r}"
+            )
+
+    def parameters(self, control_dt_s: float, polar: PolarCoefficients) -> np.ndarray:
+        """The parameter array ``ekf_thermal_act`` takes (``PARAMETERS``)."""
+        dt = check_positive("control_dt_s", control_dt_s)
+        steps = max(1, round(self.ekf_period_s / dt))
+        values = {
+            "control_dt_s": dt,
+            "ekf_steps": float(steps),
+            "vspeed_mps": self.vspeed_mps,
+            "q_strength_var": self.q1_mps**2,
+            "q_position_var": self.q2_m**2,
+            "r_var": self.r_mps**2,
+            "p_strength_var": self.initial_strength_var,
+            "p_radius_var": self.initial_radius_var,
+            "p_position_var": self.initial_position_var,
+            "initial_radius_m": self.initial_radius_m,
+            "radius_floor_m": self.radius_floor_m,
+            "distance_ahead_m": self.distance_ahead_m,
+            "min_thermal_s": self.min_thermal_s,
+            "min_cruise_s": self.min_cruise_s,
+            "thermal_bank_rad": self.thermal_bank_deg * RAD_PER_DEG,
+            "max_bank_step_rad": self.bank_rate_dps * RAD_PER_DEG * dt,
+            "trigger_gain": 1.0 - math.exp(-dt / self.trigger_tau_s),
+            "polar_K": polar.K_m2ps2,
+            "polar_CD0": polar.CD0,
+            "polar_CdL": polar.CdL,
+            "polar_CLmin": polar.CLmin,
+            "polar_k": polar.induced_k,
+            "radial_gain": self.radial_gain,
+            "course_gain_per_s": self.course_gain_per_s,
+            "bank_max_rad": self.bank_max_deg * RAD_PER_DEG,
+        }
+        return np.array([values[name] for name in PARAMETERS], dtype=np.float64)
+
+
+class EkfThermal:
+    """The ArduSoar-style controller (module docstring) on the controller seam."""
+
+    def __init__(
+        self, config: EkfThermalConfig, *, alpha_policy: AlphaPolicy, control_dt_s: float, airframe: Any
+    ) -> None:
+        self.config = config
+        self._alpha_policy = alpha_policy
+        self.parameters = config.parameters(control_dt_s, PolarCoefficients.of(airframe))
+        """``PARAMETERS``, as the compiled engine takes them too."""
+        self.memory = np.zeros(N_MEMORY)
+        self._alpha_cmd = math.nan
+
+    @property
+    def alpha_policy(self) -> AlphaPolicy:
+        return self._alpha_policy
+
+    def reset(self, state: AircraftState) -> Command:
+        self.memory[:] = 0.0
+        self.memory[M_RESYNC] = 1.0
+        return self.act(state)
+
+    def act(self, state: AircraftState) -> Command:
+        mu = ekf_thermal_act(
+            self.memory, self.parameters, state.t_s, state.x_m, state.y_m, state.z_m, state.chi_rad,
+            state.airspeed_mps, state.mu_rad, state.energy_rate_mps, state.zdot_mps, state.wind_north_mps,
+            state.wind_east_mps,
+        )  # fmt: skip
+        self._alpha_cmd = self._alpha_policy.alpha_rad(state)
+        return Command(alpha_rad=self._alpha_cmd, beta_rad=0.0, mu_rad=mu)
+
+    def pause(self) -> None:
+        """The guard flies: restart in cruise on return."""
+        self.memory[M_RESYNC] = 1.0
+
+    def log_fields(self) -> dict[str, float]:
+        m = self.memory
+        return {
+            "netto_mps": float(m[M_NETTO]),
+            "circling": float(m[M_MODE]),
+            "ekf_strength_mps": float(m[M_X]),
+            "ekf_radius_m": float(m[M_X + 1]),
+            "ekf_x_m": float(m[M_X + 2]),
+            "ekf_y_m": float(m[M_X + 3]),
+            "mu_cmd_rad": float(m[M_MU_CMD]),
+            "beta_cmd_rad": 0.0,
+            "alpha_cmd_rad": self._alpha_cmd,
+        }
+
+
+# ---------------------------------------------------------------------------------------------------
+# Kernels.
+
+
+@kernel(inline=True)
+def ekf_update(
+    X: np.ndarray, P: np.ndarray, z: float, px: float, py: float, drift_x: float, drift_y: float,
+    q_w: float, q_xy: float, r_var: float, radius_floor_m: float,
+) -> float:  # fmt: skip
+    """One step of the Gaussian-updraft EKF on ``X = [W, R, x, y]`` and ``P`` (16 values, row by row),
+    in place (module docstring): the measurement ``z`` (netto, m/s) taken at ``(px, py)``, the
+    centre's drift since the last step ``(drift_x, drift_y)``, process variances ``q_w`` (strength) and
+    ``q_xy`` (radius and position), measurement variance ``r_var``. Returns the predicted measurement."""
+    X[2] += drift_x
+    X[3] += drift_y
+    P[0] += q_w
+    P[5] += q_xy
+    P[10] += q_xy
+    P[15] += q_xy
+    dx = X[2] - px
+    dy = X[3] - py
+    d2 = dx * dx + dy * dy
+    R2 = X[1] * X[1]
+    expon = math.exp(-d2 / R2)
+    w = X[0] * expon
+    h0 = expon
+    h1 = 2.0 * X[0] * (d2 / (R2 * X[1])) * expon
+    h2 = -2.0 * (X[0] * dx / R2) * expon
+    h3 = -2.0 * (X[0] * dy / R2) * expon
+    p12_0 = P[0] * h0 + P[1] * h1 + P[2] * h2 + P[3] * h3
+    p12_1 = P[4] * h0 + P[5] * h1 + P[6] * h2 + P[7] * h3
+    p12_2 = P[8] * h0 + P[9] * h1 + P[10] * h2 + P[11] * h3
+    p12_3 = P[12] * h0 + P[13] * h1 + P[14] * h2 + P[15] * h3
+    s = h0 * p12_0 + h1 * p12_1 + h2 * p12_2 + h3 * p12_3 + r_var
+    innovation = z - w
+    k0, k1, k2, k3 = p12_0 / s, p12_1 / s, p12_2 / s, p12_3 / s
+    X[0] += k0 * innovation
+    X[1] += k1 * innovation
+    X[2] += k2 * innovation
+    X[3] += k3 * innovation
+    if not X[1] > radius_floor_m:
+        X[1] = radius_floor_m
+    for i in range(4):
+        ki = k0 if i == 0 else k1 if i == 1 else k2 if i == 2 else k3
+        P[4 * i] -= ki * p12_0
+        P[4 * i + 1] -= ki * p12_1
+        P[4 * i + 2] -= ki * p12_2
+        P[4 * i + 3] -= ki * p12_3
+    for i in range(4):
+        for j in range(i + 1, 4):
+            mean = 0.5 * (P[4 * i + j] + P[4 * j + i])
+            P[4 * i + j] = mean
+            P[4 * j + i] = mean
+    return w
+
+
+@kernel(inline=True)
+def ekf_reset(
+    X: np.ndarray, P: np.ndarray, strength: float, radius_m: float, x_m: float, y_m: float,
+    p_w: float, p_r: float, p_xy: float,
+) -> None:  # fmt: skip
+    """The filter's start: ``X = [strength, radius, x, y]``, ``P = diag(p_w, p_r, p_xy, p_xy)``."""
+    X[0] = strength
+    X[1] = radius_m
+    X[2] = x_m
+    X[3] = y_m
+    for i in range(16):
+        P[i] = 0.0
+    P[0] = p_w
+    P[5] = p_r
+    P[10] = p_xy
+    P[15] = p_xy
+
+
+@kernel(inline=True)
+def circle_bank_target(
+    x_m: float, y_m: float, chi_rad: float, speed_mps: float, centre_x_m: float, centre_y_m: float,
+    radius_m: float, turn_sign: float, radial_gain: float, course_gain_per_s: float, bank_max_rad: float,
+) -> float:  # fmt: skip
+    """The bank that steers onto a circle of ``radius_m`` around a centre, turning right
+    (``turn_sign = 1``) or left (-1); x north, y east, ``chi`` the course.
+
+    The course wanted is the circle's tangent at the glider's bearing from the centre, turned
+    ``atan(radial_gain (d - r) / r)`` towards the centre (away from it inside the circle: far out it
+    points at the centre); the turn rate is the circle's own, ``V r / max(d, r)^2`` (``V / r`` on it,
+    fading far out), plus ``course_gain`` times the course error; the bank is the coordinated turn's,
+    ``atan(V chidot / g)``, within ``+-bank_max_rad``."""
+    dx = x_m - centre_x_m
+    dy = y_m - centre_y_m
+    d = math.sqrt(dx * dx + dy * dy)
+    bearing = math.atan2(dy, dx)
+    correction = math.atan(radial_gain * (d - radius_m) / radius_m)
+    course = bearing + turn_sign * (0.5 * math.pi + correction)
+    error = wrap_angle_rad(course - chi_rad)
+    reach = d if d > radius_m else radius_m
+    rate = turn_sign * speed_mps * radius_m / (reach * reach) + course_gain_per_s * error
+    bank = math.atan(speed_mps * rate / G_MPS2)
+    return bank_max_rad if bank > bank_max_rad else -bank_max_rad if bank < -bank_max_rad else bank
+
+
+@kernel(inline=True)
+def toward(value: float, target: float, max_step: float) -> float:
+    """``value`` moved towards ``target`` by at most ``max_step``."""
+    change = target - value
+    return value + (max_step if change > max_step else -max_step if change < -max_step else change)
+
+
+@kernel(inline=True)
+def loiter_radius_m(airspeed_mps: float, bank_rad: float) -> float:
+    """ArduPilot's thermalling radius ``V^2 / (g tan(bank))``."""
+    return airspeed_mps * airspeed_mps / (G_MPS2 * math.tan(bank_rad))
+
+
+@kernel
+def ekf_thermal_act(
+    m: np.ndarray, prm: np.ndarray, t_s: float, x_m: float, y_m: float, z_m: float, chi_rad: float,
+    airspeed_mps: float, mu_rad: float, energy_rate_mps: float, zdot_mps: float, wind_north_mps: float,
+    wind_east_mps: float,
+) -> float:  # fmt: skip
+    """One control period of ``ekf_thermal`` (module docstring) on its memory ``m`` (``MEMORY``) with
+    parameters ``prm`` (``PARAMETERS``): returns the bank command."""
+    K, CD0, CdL, CLmin, k = prm[E_K], prm[E_CD0], prm[E_CDL], prm[E_CLMIN], prm[E_KIND]
+    netto = netto_mps(energy_rate_mps, airspeed_mps, mu_rad, K, CD0, CdL, CLmin, k)
+    m[M_NETTO] = netto
+    if m[M_RESYNC] != 0.0:  # a start, or the guard handed back: cruise from the state now
+        m[M_RESYNC] = 0.0
+        m[M_MODE] = CRUISE
+        m[M_T_START] = t_s
+        m[M_TRIGGER] = netto
+        m[M_MU_CMD] = mu_rad
+    else:
+        m[M_TRIGGER] += prm[E_TRIGGER_GAIN] * (netto - m[M_TRIGGER])
+    bank = prm[E_BANK]
+    expected_sink = polar_sink_mps(airspeed_mps, bank, K, CD0, CdL, CLmin, k)
+    radius = loiter_radius_m(airspeed_mps, bank)
+    X = m[M_X : M_X + 4]
+    P = m[M_P : M_P + 16]
+    target = 0.0
+    if m[M_MODE] == CRUISE:
+        if t_s - m[M_T_START] >= prm[E_MIN_CRUISE] and m[M_TRIGGER] - expected_sink > prm[E_VSPEED]:
+            ahead = prm[E_AHEAD]
+            ekf_reset(
+                X, P, m[M_TRIGGER], prm[E_R_INIT], x_m + ahead * math.cos(chi_rad),
+                y_m + ahead * math.sin(chi_rad), prm[E_P_W], prm[E_P_R], prm[E_P_XY],
+            )  # fmt: skip
+            m[M_MODE] = THERMAL
+            m[M_T_START] = t_s
+            m[M_Z_START] = z_m
+            m[M_CLIMB] = 0.0
+            m[M_CX] = X[2]
+            m[M_CY] = X[3]
+            m[M_COUNTDOWN] = 0.0
+            m[M_THERMALABILITY] = X[0] * math.exp(-((radius / X[1]) ** 2)) - expected_sink
+    if m[M_MODE] == THERMAL:
+        dt = prm[E_DT]
+        tau = 3.0 * radius / airspeed_mps  # ArduPilot's 1 / (3 tau_circle) Hz low-pass, as a time constant
+        m[M_CLIMB] += (1.0 - math.exp(-dt / tau)) * (zdot_mps - m[M_CLIMB])
+        m[M_COUNTDOWN] -= 1.0
+        if m[M_COUNTDOWN] <= 0.0:
+            m[M_COUNTDOWN] = prm[E_EKF_STEPS]
+            period = prm[E_EKF_STEPS] * dt
+            ekf_update(
+                X, P, netto, x_m, y_m, wind_north_mps * period, wind_east_mps * period, prm[E_Q_W],
+                prm[E_Q_XY], prm[E_R], prm[E_R_FLOOR],
+            )  # fmt: skip
+            m[M_THERMALABILITY] = X[0] * math.exp(-((radius / X[1]) ** 2)) - expected_sink
+            gain = 1.0 - math.exp(-period / tau)
+            m[M_CX] += gain * (X[2] - m[M_CX])
+            m[M_CY] += gain * (X[3] - m[M_CY])
+        if t_s - m[M_T_START] >= prm[E_MIN_THERMAL] and (
+            m[M_THERMALABILITY] < prm[E_VSPEED] or z_m < m[M_Z_START] or m[M_CLIMB] < 0.0
+        ):
+            m[M_MODE] = CRUISE
+            m[M_T_START] = t_s
+        else:
+            target = circle_bank_target(
+                x_m, y_m, chi_rad, airspeed_mps, m[M_CX], m[M_CY], radius, 1.0, prm[E_RADIAL_GAIN],
+                prm[E_COURSE_GAIN], prm[E_BANK_MAX],
+            )  # fmt: skip
+    m[M_MU_CMD] = toward(m[M_MU_CMD], target, prm[E_MAX_STEP])
+    return m[M_MU_CMD]
