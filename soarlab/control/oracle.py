@@ -7,7 +7,8 @@ the polar and the thermal's own profile. It is there to show what the field offe
 centres perfectly; it says nothing about what a controller could learn.
 
 The circle (``best_circle``): for a thermal at height ``z``, over a grid of banks ``mu`` and lift
-coefficients ``CL`` (best glide up to ``alpha_max - 1 deg``), the steady helix of the point mass
+coefficients ``CL`` (best glide up to ``stall_margin_deg = 4`` below the stall limit ``alpha_max``: the
+air-relative hold lags the gusts of the field's noise and gradients by a degree or two), the steady helix of the point mass
 (``steady_turn``: MODELS.md §3 at beta = 0, as ``soarlab.polar.steady_glide``) gives airspeed ``V``,
 sink and radius ``r = V^2 cos(gamma) / (g tan(mu))``; the climb is ``thermal_updraft_mps(r, z) - sink``,
 and the circle is the grid point of largest climb (the first, on ties). ``thermal_updraft_mps`` is the
@@ -25,7 +26,9 @@ The flying: the circle's centre is the thermal's centre extrapolated along its d
 plan; ``ekf_thermal.circle_bank_target`` steers onto the circle (turning right), which far out points
 at the centre. Within ``approach_m`` of the circle the oracle holds the optimum's alpha (through the
 alpha policy's mode: with ``air_relative`` the air-relative alpha); outside it the alpha policy's own
-alpha (best glide by default). The bank command moves at most ``bank_rate_dps`` a second.
+alpha (best glide by default). The bank command moves at most ``bank_rate_dps = 20`` deg a second, the
+alpha the policy holds at most ``alpha_rate_dps = 1`` deg a second: a step of 4 deg from best glide to
+the circle's alpha pulls the point mass into a phugoid that swings its airspeed from 22 to 6 m/s.
 
 What the oracle reads of the field goes through one function each (the seam a second thermal model
 plugs into): the thermals present at ``t`` with their centres, drifts, strengths, depths, lives and
@@ -59,23 +62,23 @@ PARAMETERS: Final = (
     "plan_steps", "horizon_s", "floor_m", "min_stay_s", "switch_margin_mps", "approach_m",
     "max_bank_step_rad", "radial_gain", "course_gain_per_s", "bank_max_rad", "mu_lo_rad", "mu_hi_rad",
     "n_mu", "CL_lo", "CL_hi", "n_CL", "polar_K", "polar_CD0", "polar_CdL", "polar_CLmin", "polar_k",
-    "CLalpha_per_rad", "alpha0_rad",
+    "CLalpha_per_rad", "alpha0_rad", "max_alpha_step_rad",
 )  # fmt: skip
 """The entries of the parameter array ``oracle_act`` takes, in order."""
 (
     O_PLAN_STEPS, O_HORIZON, O_FLOOR, O_MIN_STAY, O_MARGIN, O_APPROACH, O_MAX_STEP, O_RADIAL_GAIN,
     O_COURSE_GAIN, O_BANK_MAX, O_MU_LO, O_MU_HI, O_N_MU, O_CL_LO, O_CL_HI, O_N_CL, O_K, O_CD0, O_CDL,
-    O_CLMIN, O_KIND, O_CLALPHA, O_ALPHA0,
+    O_CLMIN, O_KIND, O_CLALPHA, O_ALPHA0, O_ALPHA_STEP,
 ) = range(len(PARAMETERS))  # fmt: skip
 
 MEMORY: Final = (
     "has_target", "target_birth_s", "target_death_s", "target_x_m", "target_y_m", "target_vx_mps",
     "target_vy_mps", "t_plan_s", "radius_m", "bank_rad", "alpha_rad", "climb_mps", "score_mps",
-    "countdown", "mu_cmd_rad", "circling", "resync",
+    "countdown", "mu_cmd_rad", "circling", "resync", "alpha_0_rad",
 )  # fmt: skip
 (
     N_HAS, N_BIRTH, N_DEATH, N_X, N_Y, N_VX, N_VY, N_T_PLAN, N_RADIUS, N_BANK, N_ALPHA, N_CLIMB, N_SCORE,
-    N_COUNTDOWN, N_MU_CMD, N_CIRCLING, N_RESYNC,
+    N_COUNTDOWN, N_MU_CMD, N_CIRCLING, N_RESYNC, N_ALPHA_0,
 ) = range(len(MEMORY))  # fmt: skip
 N_MEMORY: Final = len(MEMORY)
 
@@ -94,16 +97,19 @@ class OracleConfig:
     switch_margin_mps: float = 0.3
     approach_m: float = 30.0
     bank_rate_dps: float = 20.0
+    alpha_rate_dps: float = 1.0
     radial_gain: float = 1.0
     course_gain_per_s: float = 0.5
     bank_min_deg: float = 10.0
     bank_max_deg: float = 60.0
-    n_bank: int = 51
-    n_CL: int = 31
+    n_bank: int = 26
+    n_CL: int = 21
+    stall_margin_deg: float = 4.0
 
     def __post_init__(self) -> None:
         for name in (
             "plan_period_s", "horizon_s", "approach_m", "bank_rate_dps", "radial_gain", "course_gain_per_s",
+            "stall_margin_deg", "alpha_rate_dps",
         ):  # fmt: skip
             check_positive(name, getattr(self, name))
         for name in ("floor_m", "min_stay_s", "switch_margin_mps"):
@@ -148,7 +154,7 @@ class OracleConfig:
             "mu_hi_rad": self.bank_max_deg * RAD_PER_DEG,
             "n_mu": float(self.n_bank),
             "CL_lo": af.best_glide_CL(),
-            "CL_hi": af.lift_coefficient(af.alpha_max_rad - 1.0 * RAD_PER_DEG),
+            "CL_hi": af.lift_coefficient(af.alpha_max_rad - self.stall_margin_deg * RAD_PER_DEG),
             "n_CL": float(self.n_CL),
             "polar_K": 2.0 * af.mass_kg * G_MPS2 / (RHO_SEA_LEVEL_KGPM3 * af.wing_area_m2),
             "polar_CD0": af.CD0,
@@ -157,6 +163,7 @@ class OracleConfig:
             "polar_k": af.induced_k,
             "CLalpha_per_rad": af.CLalpha_per_rad,
             "alpha0_rad": af.alpha0_rad,
+            "max_alpha_step_rad": self.alpha_rate_dps * RAD_PER_DEG * dt,
         }
         return np.array([values[name] for name in PARAMETERS], dtype=np.float64)
 
@@ -344,6 +351,7 @@ def oracle_act(
         m[N_RESYNC] = 0.0
         m[N_HAS] = 0.0
         m[N_MU_CMD] = mu_rad
+        m[N_ALPHA_0] = alpha_glide_rad
         m[N_COUNTDOWN] = 1.0
     m[N_COUNTDOWN] -= 1.0
     if plan:
@@ -386,4 +394,5 @@ def oracle_act(
             alpha = m[N_ALPHA]
             m[N_CIRCLING] = 1.0
     m[N_MU_CMD] = toward(m[N_MU_CMD], target, prm[O_MAX_STEP])
-    return m[N_MU_CMD], alpha
+    m[N_ALPHA_0] = toward(m[N_ALPHA_0], alpha, prm[O_ALPHA_STEP])
+    return m[N_MU_CMD], m[N_ALPHA_0]
