@@ -86,13 +86,13 @@ PARAMETERS: Final = (
     "p_strength_var", "p_radius_var", "p_position_var", "initial_radius_m", "radius_floor_m",
     "distance_ahead_m", "min_thermal_s", "min_cruise_s", "thermal_bank_rad", "max_bank_step_rad",
     "trigger_gain", "polar_K", "polar_CD0", "polar_CdL", "polar_CLmin", "polar_k", "radial_gain",
-    "course_gain_per_s", "bank_max_rad",
+    "course_gain_per_s", "bank_max_rad", "mccready_mps", "height_margin_m",
 )  # fmt: skip
 """The entries of the parameter array ``ekf_thermal_act`` takes, in order."""
 (
     E_DT, E_EKF_STEPS, E_VSPEED, E_Q_W, E_Q_XY, E_R, E_P_W, E_P_R, E_P_XY, E_R_INIT, E_R_FLOOR, E_AHEAD,
     E_MIN_THERMAL, E_MIN_CRUISE, E_BANK, E_MAX_STEP, E_TRIGGER_GAIN, E_K, E_CD0, E_CDL, E_CLMIN, E_KIND,
-    E_RADIAL_GAIN, E_COURSE_GAIN, E_BANK_MAX,
+    E_RADIAL_GAIN, E_COURSE_GAIN, E_BANK_MAX, E_MCCREADY, E_HEIGHT_MARGIN,
 ) = range(len(PARAMETERS))  # fmt: skip
 
 MEMORY: Final = (
@@ -119,6 +119,8 @@ class EkfThermalConfig:
     """The controller's parameters; the module docstring gives each one's ArduPilot value."""
 
     vspeed_mps: float = 0.7
+    mccready_mps: float = 0.7
+    height_margin_m: float = 0.0
     q1_mps: float = 0.001
     q2_m: float = 0.03
     r_mps: float = 0.45
@@ -140,13 +142,14 @@ class EkfThermalConfig:
 
     def __post_init__(self) -> None:
         check_finite("vspeed_mps", self.vspeed_mps)
+        check_finite("mccready_mps", self.mccready_mps)
         for name in (
             "q1_mps", "q2_m", "r_mps", "initial_strength_var", "initial_radius_var", "initial_position_var",
             "initial_radius_m", "radius_floor_m", "bank_rate_dps", "ekf_period_s", "trigger_tau_s",
             "radial_gain", "course_gain_per_s",
         ):  # fmt: skip
             check_positive(name, getattr(self, name))
-        for name in ("distance_ahead_m", "min_thermal_s", "min_cruise_s"):
+        for name in ("distance_ahead_m", "min_thermal_s", "min_cruise_s", "height_margin_m"):
             if not check_finite(name, getattr(self, name)) >= 0.0:
                 raise ParameterError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
         for name in ("thermal_bank_deg", "bank_max_deg"):
@@ -188,6 +191,8 @@ class EkfThermalConfig:
             "radial_gain": self.radial_gain,
             "course_gain_per_s": self.course_gain_per_s,
             "bank_max_rad": self.bank_max_deg * RAD_PER_DEG,
+            "mccready_mps": self.mccready_mps,
+            "height_margin_m": self.height_margin_m,
         }
         return np.array([values[name] for name in PARAMETERS], dtype=np.float64)
 
@@ -412,7 +417,7 @@ def ekf_thermal_act(
             m[M_CX] += gain * (X[2] - m[M_CX])
             m[M_CY] += gain * (X[3] - m[M_CY])
         if t_s - m[M_T_START] >= prm[E_MIN_THERMAL] and (
-            m[M_THERMALABILITY] < prm[E_VSPEED] or z_m < m[M_Z_START] or m[M_CLIMB] < 0.0
+            m[M_THERMALABILITY] < prm[E_MCCREADY] or z_m < m[M_Z_START] - prm[E_HEIGHT_MARGIN] or m[M_CLIMB] < 0.0
         ):
             m[M_MODE] = CRUISE
             m[M_T_START] = t_s
