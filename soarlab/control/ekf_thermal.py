@@ -35,10 +35,17 @@ constants), and where this differs:
   ``TE_FILT = 0.03`` per 50 Hz update. The expected thermalling sink is the polar's at the current
   airspeed and the thermalling bank (``Variometer::_expected_thermalling_sink``). Same.
 - Exit: after at least ``min_thermal_s = 20`` s (``SOAR_MIN_THML_S``), when the "thermalability"
-  ``W exp(-(r_loiter / R)^2) - expected sink`` falls below ``vspeed`` (ArduPilot's McCready stub), or
-  the glider is below its entry height, or its smoothed climb is negative (``ALT_LOST``). Same; the
-  climb smoothing is ArduPilot's low-pass at ``1 / (3 tau)`` Hz, ``tau`` the time of one circle, which
-  is the time constant ``3 r_loiter / V``.
+  ``W exp(-(r_loiter / R)^2) - expected sink`` falls below ``mccready_mps``, or the smoothed climb is
+  negative (``ALT_LOST``). The climb smoothing is ArduPilot's low-pass at ``1 / (3 tau)`` Hz, ``tau``
+  the time of one circle, which is the time constant ``3 r_loiter / V``. Two differences, both chosen
+  on development seeds of ``learner_young_thermal`` (not the seeds reported in docs/baselines.md):
+  ``mccready_mps = 0`` where ArduPilot's McCready stub returns ``SOAR_VSPEED = 0.7`` m/s: a 1.5 m
+  glider gets at most about 1 m/s from these thermals (the oracle's own mean climb while circling is
+  0.6-0.8 m/s), so leaving below 0.7 m/s left thermals the upper bound keeps circling; and no exit
+  when below the entry height (``height_margin_m = inf``; ArduPilot's is 0): the point mass's lightly
+  damped phugoid swings the height by several metres at each bank change, so after 20 s the check
+  fired on the phugoid, not on the thermal (with it the young-thermal median was -119 m, without it
+  +180 m, over 10 development roll-outs).
 - Circle: bank 30 deg (``SOAR_THML_BANK``), radius ``V^2 / (g tan(bank))`` at the current airspeed
   (``get_thermalling_radius``), around the EKF centre low-passed with the same ``3 r_loiter / V``
   time constant (ArduPilot's ``_position_x_filter``), always turning right. ArduPilot flies the loiter
@@ -119,8 +126,8 @@ class EkfThermalConfig:
     """The controller's parameters; the module docstring gives each one's ArduPilot value."""
 
     vspeed_mps: float = 0.7
-    mccready_mps: float = 0.7
-    height_margin_m: float = 0.0
+    mccready_mps: float = 0.0
+    height_margin_m: float = math.inf
     q1_mps: float = 0.001
     q2_m: float = 0.03
     r_mps: float = 0.45
@@ -149,9 +156,11 @@ class EkfThermalConfig:
             "radial_gain", "course_gain_per_s",
         ):  # fmt: skip
             check_positive(name, getattr(self, name))
-        for name in ("distance_ahead_m", "min_thermal_s", "min_cruise_s", "height_margin_m"):
+        for name in ("distance_ahead_m", "min_thermal_s", "min_cruise_s"):
             if not check_finite(name, getattr(self, name)) >= 0.0:
                 raise ParameterError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
+        if not self.height_margin_m >= 0.0:  # inf allowed: no height check
+            raise ParameterError(f"height_margin_m: must be >= 0 (inf: none), got {self.height_margin_m!r}")
         for name in ("thermal_bank_deg", "bank_max_deg"):
             if not 0.0 < check_finite(name, getattr(self, name)) < 80.0:
                 raise ParameterError(f"{name}: must be in (0, 80) deg, got {getattr(self, name)!r}")
@@ -417,7 +426,9 @@ def ekf_thermal_act(
             m[M_CX] += gain * (X[2] - m[M_CX])
             m[M_CY] += gain * (X[3] - m[M_CY])
         if t_s - m[M_T_START] >= prm[E_MIN_THERMAL] and (
-            m[M_THERMALABILITY] < prm[E_MCCREADY] or z_m < m[M_Z_START] - prm[E_HEIGHT_MARGIN] or m[M_CLIMB] < 0.0
+            m[M_THERMALABILITY] < prm[E_MCCREADY]
+            or z_m < m[M_Z_START] - prm[E_HEIGHT_MARGIN]
+            or m[M_CLIMB] < 0.0
         ):
             m[M_MODE] = CRUISE
             m[M_T_START] = t_s
