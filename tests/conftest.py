@@ -29,6 +29,7 @@ SLOW: tuple[str, ...] = (
     # long studies: the paper's scenarios flown in full and the soaring variant's regression
     "tests/regression/test_regression.py::test_paper_scenario_regression",
     "tests/study/test_soaring_regression.py::test_the_variant_circles_and_climbs_in_the_young_thermal",
+    "tests/fast/test_thermalling_baselines.py::test_ekf_thermal_climbs_in_the_young_thermal_and_the_oracle_soars_the_long_flight",
     # the equivalence sweep: reference against fast engine over every paper scenario
     "tests/fast/test_equivalence.py::test_the_first_10_s_of_every_paper_scenario",
     # a polar flown three times over

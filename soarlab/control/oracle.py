@@ -9,11 +9,12 @@ centres perfectly; it says nothing about what a controller could learn.
 The circle (``best_circle``): for a thermal at height ``z``, over a grid of banks ``mu`` and lift
 coefficients ``CL`` (best glide up to ``stall_margin_deg = 4`` below the stall limit ``alpha_max``:
 the field's 0.1 m/s vertical noise moves the air-relative alpha by a degree at 9 m/s, and a 3 deg
-margin still stalled), the steady helix of the point mass (``steady_turn``: MODELS.md §3 at beta = 0,
-as ``soarlab.polar.steady_glide``) gives airspeed ``V``, sink and radius ``r = V^2 cos(gamma) / (g tan(mu))``; the climb is ``thermal_updraft_mps(r, z) - sink``,
-and the circle is the grid point of largest climb (the first, on ties). ``thermal_updraft_mps`` is the
-thermal's own Allen updraft at distance ``r`` (its life coefficient times ``allen.contribution`` with no
-environment sink: that sink is nearly uniform over a circle and does not move the optimum).
+margin still stalled), the steady helix of the point mass (``steady_turn``: MODELS.md §3 at
+beta = 0, as ``soarlab.polar.steady_glide``) gives airspeed ``V``, sink and radius
+``r = V^2 cos(gamma) / (g tan(mu))``; the climb is ``thermal_updraft_mps(r, z) - sink``, and the
+circle is the grid point of largest climb (the first, on ties). ``thermal_updraft_mps`` is the
+thermal's own Allen updraft at distance ``r`` (its life coefficient times ``allen.contribution`` with
+no environment sink: that sink is nearly uniform over a circle and does not move the optimum).
 
 The choice (``oracle_score``), re-planned every ``plan_period_s``: for each thermal present, the mean
 climb rate over the next ``horizon_s`` if the glider glides there at best glide and then circles at

@@ -1,0 +1,154 @@
+"""ekf_thermal: its filter step against a step worked by hand, its circle law, its entry and its inputs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from soarlab.aircraft.airframes import BeelerAirframe
+from soarlab.control.alpha import ConstantAlpha
+from soarlab.control.ekf_thermal import (
+    CRUISE,
+    M_MODE,
+    M_X,
+    PARAMETERS,
+    THERMAL,
+    EkfThermal,
+    EkfThermalConfig,
+    circle_bank_target,
+    ekf_update,
+)
+from soarlab.control.variometer import PolarCoefficients, polar_sink_mps
+from soarlab.errors import ParameterError
+from soarlab.units import G_MPS2, RAD_PER_DEG
+
+from .conftest import make_state
+
+AIRFRAME = BeelerAirframe()
+
+
+def _hand_step(x, P, z, px, py, drift, q_w, q_xy, r_var):
+    """The EKF step written out: predict, a Jacobian by central differences (not the kernel's analytic
+    one), gain, update; the covariance as (I - K H) P, which equals P - K (P H')' for symmetric P."""
+    x = np.array(x, dtype=float)
+    x[2:] += drift
+    P = np.array(P, dtype=float) + np.diag([q_w, q_xy, q_xy, q_xy])
+
+    def h(s):
+        return s[0] * math.exp(-((s[2] - px) ** 2 + (s[3] - py) ** 2) / s[1] ** 2)
+
+    H = np.empty(4)
+    for i in range(4):
+        step = 1e-6 * max(1.0, abs(x[i]))
+        up, down = x.copy(), x.copy()
+        up[i] += step
+        down[i] -= step
+        H[i] = (h(up) - h(down)) / (2.0 * step)
+    S = H @ P @ H + r_var
+    K = P @ H / S
+    x_new = x + K * (z - h(x))
+    P_new = (np.eye(4) - np.outer(K, H)) @ P
+    return x_new, P_new, h(x)
+
+
+def test_one_filter_step_is_the_extended_kalman_update_worked_by_hand():
+    x0 = [1.8, 70.0, 25.0, -12.0]
+    P0 = np.diag([0.0049, 400.0, 400.0, 400.0])
+    P0[2, 3] = P0[3, 2] = 30.0  # a correlation, so the off-diagonal terms count too
+    z, px, py, drift = 1.1, 3.0, 4.0, np.array([0.01, -0.02])
+    q_w, q_xy, r_var = 0.001**2, 0.03**2, 0.45**2
+    X, P = np.array(x0), P0.ravel().copy()
+    predicted = ekf_update(X, P, z, px, py, drift[0], drift[1], q_w, q_xy, r_var, 10.0)
+    x_hand, P_hand, w_hand = _hand_step(x0, P0, z, px, py, drift, q_w, q_xy, r_var)
+    assert predicted == pytest.approx(w_hand, rel=1e-12)
+    np.testing.assert_allclose(X, x_hand, rtol=1e-7)
+    np.testing.assert_allclose(P.reshape(4, 4), P_hand, rtol=1e-6, atol=1e-9)
+    np.testing.assert_array_equal(P.reshape(4, 4), P.reshape(4, 4).T)  # symmetrised
+
+
+def test_the_radius_estimate_stops_at_its_floor():
+    X = np.array([2.0, 12.0, 0.0, 0.0])
+    P = np.diag([0.0049, 400.0, 400.0, 400.0]).ravel()
+    # Air rising where a wide thermal would not put it: the update shrinks R below the floor.
+    ekf_update(X, P, 0.0, 14.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.01, 10.0)
+    assert X[1] == 10.0
+
+
+@pytest.mark.parametrize("radius_m", [30.0, 51.0])
+@pytest.mark.parametrize("turn", [1.0, -1.0])
+def test_on_the_circle_and_along_it_the_bank_is_the_coordinated_turns(radius_m, turn):
+    V, theta = 17.0, 0.7  # the glider's bearing from the centre (north = 0)
+    x, y = 100.0 + radius_m * math.cos(theta), -50.0 + radius_m * math.sin(theta)
+    chi = theta + turn * 0.5 * math.pi  # the tangent, turning right (+1) or left (-1)
+    bank = circle_bank_target(x, y, chi, V, 100.0, -50.0, radius_m, turn, 1.0, 0.5, 1.2)
+    assert bank == pytest.approx(turn * math.atan(V * V / (G_MPS2 * radius_m)), rel=1e-12)
+
+
+def test_outside_the_circle_it_turns_in_harder_and_inside_less():
+    V, r = 17.0, 50.0
+    on = circle_bank_target(r, 0.0, 0.5 * math.pi, V, 0.0, 0.0, r, 1.0, 1.0, 0.5, 1.2)
+    out = circle_bank_target(1.5 * r, 0.0, 0.5 * math.pi, V, 0.0, 0.0, r, 1.0, 1.0, 0.5, 1.2)
+    inside = circle_bank_target(0.5 * r, 0.0, 0.5 * math.pi, V, 0.0, 0.0, r, 1.0, 1.0, 0.5, 1.2)
+    assert inside < on < out
+
+
+def _controller(**params) -> EkfThermal:
+    return EkfThermal(
+        EkfThermalConfig(**params), alpha_policy=ConstantAlpha(0.07), control_dt_s=0.01, airframe=AIRFRAME
+    )
+
+
+def test_in_still_air_it_cruises_wings_level():
+    controller = _controller()
+    V = 15.94
+    sink = polar_sink_mps(V, 0.0, *PolarCoefficients.of(AIRFRAME).as_tuple())
+    command = controller.reset(make_state(V_mps=V, energy_rate_mps=-sink))
+    for k in range(1, 3001):  # 30 s
+        command = controller.act(make_state(0.01 * k, x_m=V * 0.01 * k, V_mps=V, energy_rate_mps=-sink))
+        assert controller.memory[M_MODE] == CRUISE
+    assert command.mu_rad == 0.0
+
+
+def test_it_enters_after_the_minimum_cruise_when_netto_beats_the_thermalling_sink_by_vspeed():
+    # Netto 2 m/s: with the 30 deg thermalling sink at 15.94 m/s (0.83 m/s) the trigger clears
+    # vspeed 0.7 once its filter has risen past 1.53 m/s; the filter starts from the first reading.
+    controller = _controller()
+    polar = PolarCoefficients.of(AIRFRAME).as_tuple()
+    V, netto = 15.94, 2.0
+    rate = netto - polar_sink_mps(V, 0.0, *polar)
+    controller.reset(make_state(V_mps=V, energy_rate_mps=rate))
+    entered = None
+    for k in range(1, 2001):
+        t = 0.01 * k
+        controller.act(make_state(t, x_m=V * t, V_mps=V, chi_rad=0.3, energy_rate_mps=rate))
+        if controller.memory[M_MODE] == THERMAL:
+            entered = t
+            break
+    assert entered == pytest.approx(10.0, abs=0.011)  # SOAR_MIN_CRSE_S: the trigger is long past
+    # The start is the trigger value, INITIAL_THERMAL_RADIUS and a centre SOAR_DIST_AHEAD ahead; the
+    # entry step's first update then moves it by its gain times a small innovation (the reading, 2 m/s,
+    # against 2 exp(-5^2 / 80^2)), under a millimetre per second and a decimetre.
+    W, R, x, y = controller.memory[M_X : M_X + 4]
+    assert W == pytest.approx(netto, abs=1e-3)
+    assert R == pytest.approx(80.0, abs=0.1)
+    assert x == pytest.approx(V * entered + 5.0 * math.cos(0.3), abs=0.1)
+    assert y == pytest.approx(5.0 * math.sin(0.3), abs=0.1)
+
+
+def test_the_parameters_carry_ardupilots_noise_as_variances_and_the_rates_per_period():
+    controller = _controller()
+    p = dict(zip(PARAMETERS, controller.parameters, strict=True))
+    assert p["q_strength_var"] == 0.001**2 and p["q_position_var"] == 0.03**2 and p["r_var"] == 0.45**2
+    assert p["ekf_steps"] == 2.0  # 50 Hz at a 100 Hz control rate
+    assert p["max_bank_step_rad"] == pytest.approx(20.0 * RAD_PER_DEG * 0.01)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("r_mps", 0.0), ("thermal_bank_deg", 85.0), ("min_cruise_s", -1.0), ("height_margin_m", -1.0)],
+)
+def test_a_bad_parameter_is_named(key, value):
+    with pytest.raises(ParameterError, match=key):
+        EkfThermalConfig(**{key: value})

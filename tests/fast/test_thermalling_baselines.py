@@ -1,0 +1,75 @@
+"""ekf_thermal and the oracle on the fast engine: on either backend a fast run directory is the
+reference's, exactly; and, in the slow tier, what they must show on fresh roll-outs.
+
+Both engines call the same kernels (``ekf_thermal.ekf_thermal_act``, ``oracle.oracle_act``,
+``alpha.alpha_command``, ``arena.steer_to_centre``); the oracle reads the thermals through
+``Oracle.thermal_table`` (from ``ThermalField.thermals_at``) in the reference and ``kernels._oracle_table``
+(from the lanes) in the engine, so the equality also checks that the two tables agree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from soarlab import fast, runs, sim
+from soarlab.control.oracle import Oracle
+from soarlab.scenario.rollouts import rollout_scenario
+
+CASES = {
+    # ekf_thermal leaves the 160 m arena in its first cruise: the guard takes over and hands back.
+    "ekf_thermal": ("controller={type: ekf_thermal}", "arena.radius_m=160", "duration_s=40"),
+    "oracle": ("controller={type: oracle}", "duration_s=30"),
+}
+
+
+def reference_flight(flown):
+    """``sim.build`` with the oracle given its field (``build_controller(..., field=)``)."""
+    flight = sim.build(flown)
+    if isinstance(flight.learner, Oracle):
+        flight.learner.bind_field(flight.field)
+    return flight
+
+
+@pytest.mark.parametrize("backend", ["pointmass", "jsbsim"])
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_a_thermalling_baseline_flies_the_same_run_directory_on_both_engines(lab, tmp_path, name, backend):
+    flown = lab.scenario(
+        "learner_young_thermal", *CASES[name], "controller.alpha.mode=air_relative", backend=backend
+    )
+    reference, compiled = tmp_path / "reference", tmp_path / "fast"
+    reference.mkdir()
+    sim.run(flown, reference, progress=False, figures=False, flight=reference_flight(flown))
+    fast.run(flown, compiled, figures=False)
+    assert sorted(p.name for p in compiled.iterdir()) == sorted(p.name for p in reference.iterdir())
+    for table in ("trajectory", "thermals"):
+        pd.testing.assert_frame_equal(
+            runs.read_table(reference, table), runs.read_table(compiled, table), check_exact=True
+        )
+    lab.assert_same_summary(runs.read_summary(reference), runs.read_summary(compiled))
+    traj = runs.read_trajectory(reference)
+    assert traj["circling"].max() == 1.0  # it found the thermal and circled
+    if name == "ekf_thermal":
+        assert traj["guard_active"].max() == 1.0  # the guard took over
+        if backend == "pointmass":
+            assert traj["guard_active"].iloc[-1] == 0.0  # and handed back
+
+
+def _medians(lab, name: str, controller: str, n: int) -> tuple[float, float]:
+    """Median altitude change and flight time of roll-outs 0..n-1 of a scenario flown by a controller,
+    on the fast engine (fresh roll-out seeds: the scenario's own, never used to choose a parameter)."""
+    base = lab.scenario(name, f"controller.type={controller}", "controller.params={}")
+    results = fast.fly([rollout_scenario(base, i) for i in range(n)], keep_trajectory=True)
+    dz = [r.trajectory["z_m"].iloc[-1] - r.trajectory["z_m"].iloc[0] for r in results]
+    return float(np.median(dz)), float(np.median([r.t_end_s for r in results]))
+
+
+def test_ekf_thermal_climbs_in_the_young_thermal_and_the_oracle_soars_the_long_flight(lab):
+    # The criteria: ekf_thermal's young-thermal median over 20 roll-outs gains height; the oracle's
+    # long-flight median gains height and flies the whole 1200 s.
+    dz, _ = _medians(lab, "learner_young_thermal", "ekf_thermal", 20)
+    assert dz > 0.0
+    dz, t_end = _medians(lab, "long_flight", "oracle", 8)
+    assert dz > 0.0
+    assert t_end == pytest.approx(1200.0)
