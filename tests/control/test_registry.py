@@ -11,10 +11,13 @@ import pytest
 from soarlab.aircraft.airframes import BeelerAirframe
 from soarlab.aircraft.base import Command, InitialState, UniformWind
 from soarlab.aircraft.point_mass import PointMassGlider
+from soarlab.atmosphere.field import ThermalField
 from soarlab.control.alpha import AirRelativeAlpha, ConstantAlpha, GammadotDamping
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.base import Controller
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
+from soarlab.control.ekf_thermal import EkfThermal
+from soarlab.control.oracle import Oracle
 from soarlab.control.q_lambda import QLambdaController
 from soarlab.control.q_learning import QLearningController
 from soarlab.control.registry import build_controller, controller_names
@@ -34,16 +37,23 @@ def build(name, params=None, **kwargs):
 
 
 def test_every_name_builds_a_controller_with_the_best_glide_alpha(state_factory):
-    assert controller_names() == ["climb_rule", "fixed_bank", "qlambda", "qlearning", "straight"]
+    assert controller_names() == [
+        "climb_rule", "ekf_thermal", "fixed_bank", "oracle", "qlambda", "qlearning", "straight"
+    ]  # fmt: skip
     kinds = {
+        "ekf_thermal": EkfThermal,
+        "oracle": Oracle,
         "qlearning": QLearningController,
         "qlambda": QLambdaController,
         "straight": Straight,
         "fixed_bank": FixedBank,
         "climb_rule": ClimbRule,
     }
+    no_thermals = ThermalField(
+        0, thermal_seed=np.random.SeedSequence(1), noise_seed=np.random.SeedSequence(2)
+    )
     for name in controller_names():
-        c = build(name)
+        c = build(name, field=no_thermals) if name == "oracle" else build(name)
         assert isinstance(c, kinds[name]) and isinstance(c, Controller)
         command = c.reset(state_factory(0.0))
         assert command.alpha_rad == AIRFRAME.best_glide_alpha_rad()
@@ -86,7 +96,7 @@ ALPHA_MODES = "['constant', 'damped', 'air_relative', 'air_relative_damped']"
             {},
             {},
             "controller: unknown controller 'glider_pilot'; expected one of "
-            "['climb_rule', 'fixed_bank', 'qlambda', 'qlearning', 'straight']",
+            "['climb_rule', 'ekf_thermal', 'fixed_bank', 'oracle', 'qlambda', 'qlearning', 'straight']",
         ),
         (
             "qlearning",
