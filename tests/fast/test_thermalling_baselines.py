@@ -18,8 +18,9 @@ from soarlab.control.oracle import Oracle
 from soarlab.scenario.rollouts import rollout_scenario
 
 CASES = {
-    # ekf_thermal leaves the 160 m arena in its first cruise: the guard takes over and hands back.
-    "ekf_thermal": ("controller={type: ekf_thermal}", "arena.radius_m=160", "duration_s=40"),
+    # ekf_thermal cruises out of the arena first (10 s of cruise before it may enter): the guard takes
+    # over, hands back, and on the way back it finds the thermal.
+    "ekf_thermal": ("controller={type: ekf_thermal}", "duration_s=90"),
     "oracle": ("controller={type: oracle}", "duration_s=30"),
 }
 
