@@ -74,15 +74,16 @@ def main() -> None:
             base = scenario_for(args.scenario, controller, backend, args.seed)
             flown = [rollout_scenario(base, i) for i in range(args.rollouts)]
             started = time.perf_counter()
-            results = fast.fly(flown, keep_trajectory=True)
+            # The point mass flies its roll-outs in lockstep; JSBSim flies them one after the other
+            # anyway, so each is flown (and saved) on its own: an interrupted study keeps what it flew.
+            groups = [flown] if backend == "pointmass" else [[one] for one in flown]
+            results = []
+            for group in groups:
+                results += fast.fly(group, keep_trajectory=True)
+                if backend != "pointmass":
+                    _save(args.out, rows + _rows(results, flown, controller, backend, traces), traces)
             wall = time.perf_counter() - started
-            for i, result in enumerate(results):
-                row = {"controller": controller, "backend": backend, "rollout": i, "seed": flown[i].seed}
-                row |= {"status": result.status.value, "error": result.error, **metrics(result.trajectory)}
-                rows.append(row)
-                traj = result.trajectory
-                every = max(1, round(TRACE_DT_S / float(traj["t_s"].iloc[1] - traj["t_s"].iloc[0])))
-                traces[f"{controller}/{backend}/{i}"] = traj[["t_s", "z_m"]].to_numpy()[::every]
+            rows += _rows(results, flown, controller, backend, traces)
             done = pd.DataFrame(rows)
             mine = done[(done.controller == controller) & (done.backend == backend)]
             print(
@@ -92,8 +93,25 @@ def main() -> None:
                 f"({wall:.0f} s wall)",
                 flush=True,
             )
-            pd.DataFrame(rows).to_csv(args.out / "rows.csv", index=False)
-            np.savez_compressed(args.out / "traces.npz", **traces)
+            _save(args.out, rows, traces)
+
+
+def _rows(results, flown, controller: str, backend: str, traces: dict) -> list[dict]:
+    """One row per flown roll-out (and its decimated altitude trace into ``traces``)."""
+    rows = []
+    for i, result in enumerate(results):
+        row = {"controller": controller, "backend": backend, "rollout": i, "seed": flown[i].seed}
+        row |= {"status": result.status.value, "error": result.error, **metrics(result.trajectory)}
+        rows.append(row)
+        traj = result.trajectory
+        every = max(1, round(TRACE_DT_S / float(traj["t_s"].iloc[1] - traj["t_s"].iloc[0])))
+        traces[f"{controller}/{backend}/{i}"] = traj[["t_s", "z_m"]].to_numpy()[::every]
+    return rows
+
+
+def _save(out: Path, rows: list[dict], traces: dict) -> None:
+    pd.DataFrame(rows).to_csv(out / "rows.csv", index=False)
+    np.savez_compressed(out / "traces.npz", **traces)
 
 
 if __name__ == "__main__":
