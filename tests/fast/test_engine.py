@@ -81,7 +81,7 @@ def test_scenarios_it_does_not_cover_are_refused_by_name(lab):
     assert "qlambda" in fast.unsupported_reason(traces)
     assert fast.unsupported_reason(lab.scenario("still_air")) is None
     refusal = "fast engine: cannot fly scenario 'thermal_birth': controller 'qlambda' "
-    refusal += "(the fast engine flies qlearning, straight, fixed_bank, climb_rule)"
+    refusal += "(the fast engine flies qlearning, straight, fixed_bank, climb_rule, ekf_thermal, oracle)"
     with pytest.raises(ParameterError, match=re.escape(refusal)):
         fast.fly([traces])
 

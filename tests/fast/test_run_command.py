@@ -46,7 +46,7 @@ def test_a_scenario_the_fast_engine_cannot_fly_is_refused_before_writing(tmp_pat
     assert code == 2
     assert (
         "--engine fast: cannot fly scenario 'thermal_birth': controller 'qlambda' (the fast engine "
-        "flies qlearning, straight, fixed_bank, climb_rule); use --engine reference"
+        "flies qlearning, straight, fixed_bank, climb_rule, ekf_thermal, oracle); use --engine reference"
     ) in capsys.readouterr().err
     assert not out.exists()
 

@@ -462,7 +462,7 @@ def test_derive_scenario_switches_controller_with_its_own_defaults():
     same = study.derive_scenario(base, backend="jsbsim", controller="qlearning")
     assert same.backend == "jsbsim" and same.controller.params == base.controller.params
     unknown = "controller: unknown controller 'warp'; expected one of "
-    unknown += "['climb_rule', 'fixed_bank', 'qlambda', 'qlearning', 'straight']"
+    unknown += "['climb_rule', 'ekf_thermal', 'fixed_bank', 'oracle', 'qlambda', 'qlearning', 'straight']"
     with pytest.raises(ParameterError, match=re.escape(unknown)):
         study.derive_scenario(base, controller="warp")
 
@@ -485,7 +485,7 @@ def test_parse_backends_and_controllers():
             study.parse_backends(bad)
     assert study.parse_controllers("straight,fixed_bank") == ("straight", "fixed_bank")
     unknown = "--controllers: unknown controller 'glide' in 'straight,glide'; expected some of "
-    unknown += "['climb_rule', 'fixed_bank', 'qlambda', 'qlearning', 'straight']"
+    unknown += "['climb_rule', 'ekf_thermal', 'fixed_bank', 'oracle', 'qlambda', 'qlearning', 'straight']"
     with pytest.raises(ParameterError, match=re.escape(unknown)):
         study.parse_controllers("straight,glide")
 
