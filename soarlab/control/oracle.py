@@ -25,7 +25,9 @@ its current one unless another scores ``switch_margin_mps`` more.
 
 The flying: the circle's centre is the thermal's centre extrapolated along its drift from the last
 plan; ``ekf_thermal.circle_bank_target`` steers onto the circle (turning right), which far out points
-at the centre. Within ``approach_m`` of the circle the oracle holds the optimum's alpha (through the
+at the centre, banking at most ``bank_max_deg = 45`` (the top of the circle grid too): with 70 deg
+allowed, the turn towards a first thermal dived the point mass to 24 m/s and the phugoid that
+followed stalled it. Within ``approach_m`` of the circle the oracle holds the optimum's alpha (through the
 alpha policy's mode: with ``air_relative`` the air-relative alpha); outside it the alpha policy's own
 alpha (best glide by default). The bank command moves at most ``bank_rate_dps = 20`` deg a second, the
 alpha the policy holds at most ``alpha_rate_dps = 1`` deg a second: a step of 4 deg from best glide to
@@ -102,7 +104,7 @@ class OracleConfig:
     radial_gain: float = 1.0
     course_gain_per_s: float = 0.5
     bank_min_deg: float = 10.0
-    bank_max_deg: float = 60.0
+    bank_max_deg: float = 45.0
     n_bank: int = 26
     n_CL: int = 21
     stall_margin_deg: float = 4.0
@@ -150,7 +152,7 @@ class OracleConfig:
             "max_bank_step_rad": self.bank_rate_dps * RAD_PER_DEG * dt,
             "radial_gain": self.radial_gain,
             "course_gain_per_s": self.course_gain_per_s,
-            "bank_max_rad": self.bank_max_deg * RAD_PER_DEG + 10.0 * RAD_PER_DEG,
+            "bank_max_rad": self.bank_max_deg * RAD_PER_DEG,
             "mu_lo_rad": self.bank_min_deg * RAD_PER_DEG,
             "mu_hi_rad": self.bank_max_deg * RAD_PER_DEG,
             "n_mu": float(self.n_bank),
