@@ -11,9 +11,11 @@
 # 20:1 glide reaches any of them from 300 m). What a causal controller lacks there is finding and
 # centring, not lift. The table over fresh roll-outs (long_flight's own seed) is in docs/baselines.md.
 #
-# The oracle is non-causal: it is an upper bound, not a competitor. It needs the field, which the
-# fast engine reads from its lanes (soarlab run --engine fast); on the reference engine the field is
-# given by build_controller(..., field=) or Oracle.bind_field.
+# The oracle is non-causal: it is an upper bound, not a competitor. It needs the field: the fast engine
+# reads it from its lanes (soarlab.fast.fly, as experiments/baselines_table.py flies it); the reference
+# loop gets it through build_controller(..., field=) or Oracle.bind_field. The command line builds every
+# flight through soarlab.sim.build, which does not yet hand the controller its field, so until it does
+# `soarlab validate/run/batch` refuse this file with "oracle: no thermal field bound".
 id: long_flight_oracle
 version: 1
 description: The long_flight setting flown by the oracle (reads the field; an upper bound, not a competitor).
