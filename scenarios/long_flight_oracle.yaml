@@ -5,11 +5,11 @@
 # Why no change: the question was whether long_flight can be soared at all, since no controller gained
 # height in it. The oracle answers it. It reads the field (centres, drifts, strengths, lives), glides to
 # the best reachable thermal and circles it at the bank and lift coefficient of the best climb, from
-# the polar and Allen's profile. On 8 development roll-outs (seed 9001) it flew all 1200 s and gained
-# 550-720 m on the point mass, and on 3 it gained about 610 m on the JSBSim twin. The thermals are
-# strong enough (the oracle's circles climb at 0.6-0.8 m/s) and near enough (4 in the 1100 m arena, a
-# 20:1 glide reaches any of them from 300 m). What a causal controller lacks there is finding and
-# centring, not lift. The table over fresh roll-outs (long_flight's own seed) is in docs/baselines.md.
+# the polar and Allen's profile. Over 20 roll-outs of long_flight's own seed (docs/baselines.md) its
+# median gained 634 m on the point mass (19 of 20 flew all 1200 s) and 604 m on the JSBSim twin (17 of
+# 20). The thermals are strong enough (its circles climb at 0.6-0.7 m/s on average) and near enough (4
+# in the 1100 m arena; a 20:1 glide reaches any of them from 300 m). What a causal controller lacks
+# there is finding and centring, not lift.
 #
 # The oracle is non-causal: it is an upper bound, not a competitor. It needs the field: the fast engine
 # reads it from its lanes (soarlab.fast.fly, as experiments/baselines_table.py flies it); the reference
