@@ -36,7 +36,6 @@ import numpy as np
 import pandas as pd
 
 from soarlab import fast, runs, sim
-from soarlab.control.cue_sarsa import bind_flight
 from soarlab.scenario.load import load_scenario
 from soarlab.scenario.rollouts import rollout_scenario
 from soarlab.study.conditions import CONDITIONS, condition_metrics, death_time_s
@@ -72,7 +71,6 @@ def fly(scenario, *, table: Path | None = None):
     flight = sim.build(scenario)
     if table is not None:
         flight.learner.load_theta(table)
-    bind_flight(flight)
     with tempfile.TemporaryDirectory() as tmp:
         sim.run(scenario, Path(tmp), progress=False, figures=False, flight=flight)
         traj = runs.read_trajectory(Path(tmp))

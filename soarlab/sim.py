@@ -106,6 +106,8 @@ def build(scenario: Scenario) -> Flight:
             scenario.seed if scenario.controller.seed is None else scenario.controller.seed, "exploration"
         ),
         control_dt_s=scenario.timing.control_dt_s,
+        field=field,
+        sensor_rng=generator(scenario.seed, "cue_noise"),
     )
     if scenario.controller.warm_start is not None:
         inner.load_theta(scenario.controller.warm_start)

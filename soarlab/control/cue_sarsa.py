@@ -25,9 +25,9 @@ the uniforms drawn in blocks from the exploration Generator as the paper's learn
 The table is ``theta`` (shape ``(n_states, 3)``): it persists across ``reset`` (online learning carries
 over) and is saved and loaded with ``save_theta``/``load_theta`` (a warm start, ``controller.warm_start``).
 The wing-tip cue needs the air at the tips: ``bind_air(field, cue_rng)`` gives the controller the wind
-field it samples (the one the aircraft flies in) and the cue-noise Generator; the loop that builds the
-flight binds it. ``pause`` drops the pending transition; on return the bank level is taken from the
-state's bank and the interval means restart.
+field it samples (the one the aircraft flies in) and the cue-noise Generator; ``build_controller`` binds
+them (``sim.build`` passes the flight's). ``pause`` drops the pending transition; on return the bank
+level is taken from the state's bank and the interval means restart.
 """
 
 from __future__ import annotations
@@ -360,7 +360,7 @@ class CueSarsaController:
         if self._tip_wind is None:
             raise ParameterError(
                 "cue_sarsa: no wind field bound for the wing-tip cue "
-                "(the loop that builds the flight calls bind_air(field, cue_rng))"
+                "(build_controller(..., field=...) binds it, as sim.build does)"
             )
         xr, yr, zr, xl, yl, zl = wing_tips_m(
             state.x_m, state.y_m, state.z_m, state.chi_rad, state.gamma_rad, state.beta_rad, state.mu_rad,
@@ -496,14 +496,3 @@ def config_with_airframe(params: dict[str, Any], airframe: Any) -> CueSarsaConfi
             raise ParameterError("reward_baseline_mps: required for an airframe without a glide polar")
         updates["reward_baseline_mps"] = -sink
     return CueSarsaConfig(**{**asdict(config), **updates}) if updates else config
-
-
-def bind_flight(flight: Any) -> None:
-    """Bind the air of a built flight (``soarlab.sim.Flight``) to its controller if it senses the air:
-    the flight's wind field and the scenario seed's cue-noise Generator."""
-    learner = getattr(flight, "learner", None)
-    bind = getattr(learner, "bind_air", None)
-    if bind is not None:
-        from soarlab.seeding import generator
-
-        bind(flight.field, generator(flight.scenario.seed, "cue_noise"))

@@ -12,6 +12,9 @@ given by keywords: ``alpha_mode`` ``"constant"`` (default), ``"damped"`` (``Gamm
 
 ``cue_sarsa`` takes ``CueSarsaConfig``'s fields (span and best-glide baseline from the airframe unless
 given) and samples its wing-tip cue in the wind field bound by ``bind_air`` (``soarlab.control.cue_sarsa``).
+``ekf_thermal`` (``EkfThermalConfig``'s fields) and ``oracle`` (``OracleConfig``'s) need the airframe
+(their polar); ``oracle`` also reads the thermal field, given as ``field`` (or bound later with
+``Oracle.bind_field``).
 
 ``qlearning`` needs ``rng``, its exploration Generator (``seeding.generator(seed, "exploration")``);
 a warm start is ``controller.load_theta(path)``.
@@ -60,6 +63,8 @@ def build_controller(
     alpha_damping_gain_s: float | None = None,
     alpha_authority_rad: float | None = None,
     alpha_policy: AlphaPolicy | None = None,
+    field: Any = None,
+    sensor_rng: np.random.Generator | None = None,
 ) -> Controller:
     """Build the named controller with its alpha policy (see the module docstring)."""
     try:
@@ -78,7 +83,7 @@ def build_controller(
                 damping_gain_s=alpha_damping_gain_s,
                 authority_rad=alpha_authority_rad,
             )
-        extra = {"airframe": airframe} if name in NEEDS_AIRFRAME else {}
+        extra = _EXTRA_INPUTS.get(name, lambda **_: {})(airframe=airframe, field=field, sensor_rng=sensor_rng)
         controller = factory(
             dict(params or {}), alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s, **extra
         )
@@ -164,7 +169,9 @@ def _build_climb_rule(params: dict[str, Any], *, alpha_policy, rng, control_dt_s
 # -- the cue learner (soarlab.control.cue_sarsa) ---------------------------------------------------------
 
 
-def _build_cue_sarsa(params: dict[str, Any], *, alpha_policy, rng, control_dt_s, airframe) -> Controller:
+def _build_cue_sarsa(
+    params: dict[str, Any], *, alpha_policy, rng, control_dt_s, airframe, field, sensor_rng
+) -> Controller:
     from soarlab.control.cue_sarsa import CueSarsaConfig, CueSarsaController, config_with_airframe
 
     _reject_unknown(params, tuple(field.name for field in dataclasses.fields(CueSarsaConfig)))
@@ -173,11 +180,11 @@ def _build_cue_sarsa(params: dict[str, Any], *, alpha_policy, rng, control_dt_s,
             f"rng: cue_sarsa needs a numpy Generator (seeding.generator(seed, 'exploration')), got {rng!r}"
         )
     config = config_with_airframe(params, airframe)
-    return CueSarsaController(config, alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s)
+    controller = CueSarsaController(config, alpha_policy=alpha_policy, rng=rng, control_dt_s=control_dt_s)
+    if field is not None:
+        controller.bind_air(field, sensor_rng)
+    return controller
 
-
-NEEDS_AIRFRAME = frozenset({"cue_sarsa"})
-"""Controllers whose factory also takes the airframe (the cue learner's span and best-glide sink)."""
 
 # -- end of the cue learner ---------------------------------------------------------------------------------
 
@@ -189,6 +196,41 @@ CONTROLLERS: dict[str, Callable[..., Controller]] = {
     "climb_rule": _build_climb_rule,
     "cue_sarsa": _build_cue_sarsa,
 }
+
+
+# --- the thermalling baselines: ekf_thermal (causal) and oracle (reads the field: an upper bound) ----
+
+
+def _build_ekf_thermal(params: dict[str, Any], *, alpha_policy, rng, control_dt_s, airframe) -> Controller:
+    from soarlab.control.ekf_thermal import EkfThermal, EkfThermalConfig
+
+    config = _config(EkfThermalConfig, params)
+    return EkfThermal(config, alpha_policy=alpha_policy, control_dt_s=control_dt_s, airframe=airframe)
+
+
+def _build_oracle(params: dict[str, Any], *, alpha_policy, rng, control_dt_s, airframe, field) -> Controller:
+    from soarlab.control.oracle import Oracle, OracleConfig
+
+    config = _config(OracleConfig, params)
+    return Oracle(
+        config, alpha_policy=alpha_policy, control_dt_s=control_dt_s, airframe=airframe, field=field
+    )
+
+
+CONTROLLERS["ekf_thermal"] = _build_ekf_thermal
+CONTROLLERS["oracle"] = _build_oracle
+_EXTRA_INPUTS: dict[str, Callable[..., dict[str, Any]]] = {
+    "ekf_thermal": lambda *, airframe, field, sensor_rng: {"airframe": airframe},
+    "oracle": lambda *, airframe, field, sensor_rng: {"airframe": airframe, "field": field},
+    "cue_sarsa": lambda *, airframe, field, sensor_rng: {
+        "airframe": airframe,
+        "field": field,
+        "sensor_rng": sensor_rng,
+    },
+}
+"""What a controller needs besides the common inputs: the airframe (its polar: ekf_thermal, the oracle,
+the cue learner's span and best-glide sink), the wind field (the oracle reads it; the cue learner
+senses it at its wing tips) and the sensors' noise stream (the cue learner's)."""
 
 
 def _config(cls: type, params: Mapping[str, Any]) -> Any:

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from soarlab.scenario.schema import Scenario
 
-FLOWN_CONTROLLERS = ("qlearning", "straight", "fixed_bank", "climb_rule", "qlambda", "cue_sarsa")
+FLOWN_CONTROLLERS = (
+    "qlearning", "straight", "fixed_bank", "climb_rule", "qlambda", "cue_sarsa", "ekf_thermal", "oracle",
+)  # fmt: skip
 """The controllers with kernels (``soarlab.fast.layout.CONTROLLERS``, which a test holds equal)."""
 
 

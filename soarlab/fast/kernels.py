@@ -43,13 +43,30 @@ from soarlab.aircraft.point_mass import (
     trig,
 )
 from soarlab.atmosphere.field import _INTERVAL_EPS
-from soarlab.atmosphere.lanes import life_all, refresh_lanes
+from soarlab.atmosphere.lanes import (
+    HALF_LIFE,
+    RATE,
+    T_BIRTH,
+    T_DEATH,
+    TMID,
+    VX,
+    VY,
+    WSTAR,
+    XA,
+    YA,
+    ZI,
+    D,
+    life_all,
+    refresh_lanes,
+)
+from soarlab.atmosphere.lifecycle import point_life
 from soarlab.atmosphere.registry import vertical_lanes
 from soarlab.control.alpha import alpha_command
 from soarlab.control.arena import steer_to_centre
 from soarlab.control.baselines import climb_rule_bank, climb_rule_smooth
 from soarlab.control.cue_sarsa import bank_level_of, bank_toward, cue_state, sarsa_update
 from soarlab.control.cues import updraft_acceleration_mps2, wing_tips_m
+from soarlab.control.ekf_thermal import M_MODE, M_NETTO, M_RESYNC, M_X, ekf_thermal_act
 from soarlab.control.features import (
     clip,
     effective_increments,
@@ -63,9 +80,28 @@ from soarlab.control.features import (
     tie_count,
     trace_step,
 )
+from soarlab.control.oracle import (
+    N_BANK,
+    N_CIRCLING,
+    N_CLIMB,
+    N_RADIUS,
+    oracle_act,
+    oracle_due,
+)
+from soarlab.control.oracle import N_RESYNC as O_RESYNC
+from soarlab.control.oracle import T_BIRTH as O_BIRTH
+from soarlab.control.oracle import T_C as O_C
+from soarlab.control.oracle import T_DEATH as O_DEATH
+from soarlab.control.oracle import T_VX as O_VX
+from soarlab.control.oracle import T_VY as O_VY
+from soarlab.control.oracle import T_WSTAR as O_WSTAR
+from soarlab.control.oracle import T_X as O_X
+from soarlab.control.oracle import T_Y as O_Y
+from soarlab.control.oracle import T_ZI as O_ZI
 from soarlab.fast.layout import (
     CLIMB_RULE,
     CUE_SARSA,
+    EKF_THERMAL,
     ERR_COMMAND,
     ERR_INITIAL,
     ERR_NOISE,
@@ -75,6 +111,7 @@ from soarlab.fast.layout import (
     FLYING,
     N_FEATURES,
     NON_FINITE,
+    ORACLE,
     QLAMBDA,
     QLEARNING,
     ZERO_SPEED,
@@ -600,6 +637,9 @@ def _controller_reset(
     if p.controller == CUE_SARSA:
         _cue_reset(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting)
         return
+    if p.controller == EKF_THERMAL or p.controller == ORACLE:
+        _thermalling_reset(p, s, F, lanes, gen)
+        return
     if p.controller == CLIMB_RULE:
         _climb_rule_start(s)
     _baseline_command(p, s)
@@ -614,6 +654,9 @@ def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, nois
     if p.controller == CUE_SARSA:
         _cue_act(p, s, theta, q, uniforms, lanes, gen, noise, noise_k0, acting)
         return
+    if p.controller == EKF_THERMAL or p.controller == ORACLE:
+        _thermalling_act(p, s, F, lanes, gen)
+        return
     if p.controller == CLIMB_RULE:
         if s.resync:
             _climb_rule_start(s)
@@ -624,7 +667,8 @@ def _controller_act(p, s, theta, phi_prev, F, q, eff, uniforms, lanes, gen, nois
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _controller_pause(p, s) -> None:
-    """The roll-out's controller's ``pause``: the guard flies (the climb rule restarts on return)."""
+    """The roll-out's controller's ``pause``: the guard flies (the climb rule, the cue learner,
+    ``ekf_thermal`` and the oracle restart on return)."""
     if _learns(p):
         _learner_pause(p, s)
     elif p.controller == CLIMB_RULE:
@@ -632,6 +676,83 @@ def _controller_pause(p, s) -> None:
     elif p.controller == CUE_SARSA:
         s.pending = 0
         s.resync = 1
+    elif p.controller == EKF_THERMAL:
+        s.ekf_memory[M_RESYNC] = 1.0
+    elif p.controller == ORACLE:
+        s.oracle_memory[O_RESYNC] = 1.0
+
+
+# ---------------------------------------------------------------------------------------------------
+# The thermalling baselines (control.ekf_thermal, control.oracle): one kernel a step each, on their own
+# memory and parameter arrays; the oracle reads the thermals through ``_oracle_table``.
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _oracle_table(lanes: np.ndarray, gen: np.ndarray, t: float, table: np.ndarray) -> int:
+    """The thermals present at ``t`` as ``oracle.TABLE_COLUMNS`` rows of ``table`` (as
+    ``Oracle.thermal_table`` reads them off ``ThermalField.thermals_at``), lane by lane: how many. The
+    lanes' pointers are not moved (the field's own bookkeeping keeps them)."""
+    n = 0
+    for lane in range(lanes.shape[0]):
+        g = gen[lane]
+        while lanes[lane, g, T_DEATH] <= t:
+            g += 1
+        if lanes[lane, g, T_BIRTH] > t:
+            continue
+        row = table[n]
+        row[O_X] = lanes[lane, g, XA] + lanes[lane, g, VX] * t
+        row[O_Y] = lanes[lane, g, YA] + lanes[lane, g, VY] * t
+        row[O_VX] = lanes[lane, g, VX]
+        row[O_VY] = lanes[lane, g, VY]
+        row[O_WSTAR] = lanes[lane, g, WSTAR]
+        row[O_ZI] = lanes[lane, g, ZI]
+        row[O_C] = point_life(
+            t, lanes[lane, g, TMID], lanes[lane, g, HALF_LIFE], lanes[lane, g, D], lanes[lane, g, RATE]
+        )
+        row[O_BIRTH] = lanes[lane, g, T_BIRTH]
+        row[O_DEATH] = lanes[lane, g, T_DEATH]
+        n += 1
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _thermalling_act(p, s, F, lanes, gen) -> None:
+    """``EkfThermal.act`` or ``Oracle.act`` (``F``, the learner's scratch, holds the oracle's table)."""
+    if p.controller == EKF_THERMAL:
+        s.mu_cmd_rad = ekf_thermal_act(
+            s.ekf_memory, p.ekf_params, s.t_s, s.x_m, s.y_m, s.z_m, s.chi_rad, s.airspeed_mps, s.mu_rad,
+            s.energy_rate_mps, s.zdot_mps, s.wind_north_mps, s.wind_east_mps,
+        )  # fmt: skip
+        s.alpha_cmd_rad = _alpha(p, s)
+    else:
+        m = s.oracle_memory
+        plan = oracle_due(m)
+        n = _oracle_table(lanes, gen, s.t_s, F) if plan else 0
+        s.mu_cmd_rad, alpha_0 = oracle_act(
+            m, p.oracle_params, F, n, plan, s.t_s, s.x_m, s.y_m, s.z_m, s.chi_rad, s.airspeed_mps, s.mu_rad,
+            p.alpha_0_rad,
+        )  # fmt: skip
+        s.alpha_cmd_rad = alpha_command(
+            p.alpha_mode, alpha_0, p.alpha_k_q_s, p.alpha_authority_rad, s.gammadot_radps, s.alpha_air_rad,
+            s.alpha_rad, s.V_mps, s.gamma_rad, s.chi_rad, s.mu_rad, s.wind_north_mps, s.wind_east_mps,
+            s.wind_up_mps,
+        )  # fmt: skip
+    s.beta_cmd_rad = 0.0
+    s.cmd_alpha_rad = s.alpha_cmd_rad
+    s.cmd_beta_rad = 0.0
+    s.cmd_mu_rad = s.mu_cmd_rad
+
+
+@njit(cache=True, error_model="numpy")
+def _thermalling_reset(p, s, F, lanes, gen) -> None:
+    """``EkfThermal.reset`` or ``Oracle.reset``: clear the memory, resync, act."""
+    if p.controller == EKF_THERMAL:
+        s.ekf_memory[:] = 0.0
+        s.ekf_memory[M_RESYNC] = 1.0
+    else:
+        s.oracle_memory[:] = 0.0
+        s.oracle_memory[O_RESYNC] = 1.0
+    _thermalling_act(p, s, F, lanes, gen)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -750,6 +871,22 @@ def _record(p, s, theta, force, traj, traj_n, theta_log, theta_n, therm, therm_n
             row[30] = float(s.action)
             row[31] = float(s.exploratory)
             c = 32
+        elif p.controller == EKF_THERMAL:  # ekf_thermal.LOG_FIELDS
+            m = s.ekf_memory
+            row[23] = m[M_NETTO]
+            row[24] = m[M_MODE]
+            row[25] = m[M_X]
+            row[26] = m[M_X + 1]
+            row[27] = m[M_X + 2]
+            row[28] = m[M_X + 3]
+            c = 29
+        elif p.controller == ORACLE:  # oracle.LOG_FIELDS
+            m = s.oracle_memory
+            row[23] = m[N_CIRCLING]
+            row[24] = m[N_CLIMB]
+            row[25] = m[N_RADIUS]
+            row[26] = m[N_BANK]
+            c = 27
         row[c] = s.mu_cmd_rad
         row[c + 1] = s.beta_cmd_rad
         row[c + 2] = s.alpha_cmd_rad

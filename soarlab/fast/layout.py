@@ -22,6 +22,11 @@ from soarlab.aircraft.base import (
 )
 from soarlab.atmosphere.registry import MODEL_OPTIONS
 
+# The thermalling baselines keep their parameters and memory as flat arrays, in their kernels' own
+# layouts (``ekf_thermal.PARAMETERS``/``MEMORY``, ``oracle.PARAMETERS``/``MEMORY``).
+from soarlab.control import ekf_thermal as _ekf
+from soarlab.control import oracle as _oracle
+
 _F = np.float64
 _I = np.int64
 
@@ -104,6 +109,8 @@ PARAMS: Final = np.dtype(
         ("cue_climb_width", _F),
         ("cue_climb_levels", _I),
         ("cue_span_m", _F),
+        ("ekf_params", _F, (len(_ekf.PARAMETERS),)),
+        ("oracle_params", _F, (len(_oracle.PARAMETERS),)),
         # Alpha policy.
         ("alpha_mode", _I),
         ("alpha_0_rad", _F),
@@ -191,6 +198,9 @@ ROLLOUT: Final = np.dtype(
         ("cue_level", _I),
         ("cue_az", _F),
         ("cue_dw", _F),
+        # The thermalling baselines' memory.
+        ("ekf_memory", _F, (_ekf.N_MEMORY,)),
+        ("oracle_memory", _F, (_oracle.N_MEMORY,)),
         # Arena guard.
         ("guard_active", _I),
         ("turn_sign", _I),
@@ -225,9 +235,11 @@ ERRORS: Final = (
 NO_ERROR, ERR_Q_NONFINITE, ERR_COMMAND, ERR_UNIFORMS, ERR_NOISE, ERR_INITIAL = range(6)
 
 
-CONTROLLERS: Final = ("qlearning", "straight", "fixed_bank", "climb_rule", "qlambda", "cue_sarsa")
+CONTROLLERS: Final = (
+    "qlearning", "straight", "fixed_bank", "climb_rule", "qlambda", "cue_sarsa", "ekf_thermal", "oracle",
+)  # fmt: skip
 """The controllers the engine flies, by code (``PARAMS.controller``)."""
-QLEARNING, STRAIGHT, FIXED_BANK, CLIMB_RULE, QLAMBDA, CUE_SARSA = range(len(CONTROLLERS))
+QLEARNING, STRAIGHT, FIXED_BANK, CLIMB_RULE, QLAMBDA, CUE_SARSA, EKF_THERMAL, ORACLE = range(len(CONTROLLERS))
 _GUARD_COLUMNS = ("mu_cmd_rad", "beta_cmd_rad", "alpha_cmd_rad", "guard_active", "arena_distance_m")
 CONTROLLER_COLUMNS: Final = {
     "qlearning": (
@@ -245,6 +257,8 @@ CONTROLLER_COLUMNS: Final = {
         "reward_mps", "td_error", "updated", "cue_az_mps2", "cue_dw_mps", "cue_state", "bank_level",
         "action", "exploratory", *_GUARD_COLUMNS,
     ),
+    "ekf_thermal": (*_ekf.LOG_FIELDS, *_GUARD_COLUMNS),
+    "oracle": (*_oracle.LOG_FIELDS, *_GUARD_COLUMNS),
 }  # fmt: skip
 """``ArenaGuard(controller).log_fields()`` keys, in order, for each controller."""
 

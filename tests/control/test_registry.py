@@ -11,10 +11,13 @@ import pytest
 from soarlab.aircraft.airframes import BeelerAirframe
 from soarlab.aircraft.base import Command, InitialState, UniformWind
 from soarlab.aircraft.point_mass import PointMassGlider
+from soarlab.atmosphere.field import ThermalField
 from soarlab.control.alpha import AirRelativeAlpha, ConstantAlpha, GammadotDamping
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.base import Controller
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
+from soarlab.control.ekf_thermal import EkfThermal
+from soarlab.control.oracle import Oracle
 from soarlab.control.q_lambda import QLambdaController
 from soarlab.control.q_learning import QLearningController
 from soarlab.control.registry import build_controller, controller_names
@@ -34,23 +37,27 @@ def build(name, params=None, **kwargs):
 
 
 def test_every_name_builds_a_controller_with_the_best_glide_alpha(state_factory):
-    from soarlab.aircraft.base import CalmAir
     from soarlab.control.cue_sarsa import CueSarsaController
 
-    assert controller_names() == ["climb_rule", "cue_sarsa", "fixed_bank", "qlambda", "qlearning", "straight"]
+    assert controller_names() == [
+        "climb_rule", "cue_sarsa", "ekf_thermal", "fixed_bank", "oracle", "qlambda", "qlearning", "straight"
+    ]  # fmt: skip
     kinds = {
         "cue_sarsa": CueSarsaController,
+        "ekf_thermal": EkfThermal,
+        "oracle": Oracle,
         "qlearning": QLearningController,
         "qlambda": QLambdaController,
         "straight": Straight,
         "fixed_bank": FixedBank,
         "climb_rule": ClimbRule,
     }
+    no_thermals = ThermalField(
+        0, thermal_seed=np.random.SeedSequence(1), noise_seed=np.random.SeedSequence(2)
+    )
     for name in controller_names():
-        c = build(name)
+        c = build(name, field=no_thermals)  # the oracle reads it, the cue learner senses it
         assert isinstance(c, kinds[name]) and isinstance(c, Controller)
-        if name == "cue_sarsa":  # it senses the air at its wing tips
-            c.bind_air(CalmAir(), None)
         command = c.reset(state_factory(0.0))
         assert command.alpha_rad == AIRFRAME.best_glide_alpha_rad()
         assert isinstance(c.alpha_policy, ConstantAlpha)
@@ -91,8 +98,7 @@ ALPHA_MODES = "['constant', 'damped', 'air_relative', 'air_relative_damped']"
             "glider_pilot",
             {},
             {},
-            "controller: unknown controller 'glider_pilot'; expected one of "
-            "['climb_rule', 'cue_sarsa', 'fixed_bank', 'qlambda', 'qlearning', 'straight']",
+            "controller: unknown controller 'glider_pilot'; expected one of " + str(controller_names()),
         ),
         (
             "qlearning",

@@ -22,6 +22,7 @@ from matplotlib.image import imread
 from soarlab import runs, sim
 from soarlab.batch import read_batch, read_batch_manifest, rollout_dir, rollout_seed
 from soarlab.cli import main
+from soarlab.control.registry import controller_names
 from soarlab.errors import ParameterError
 from soarlab.polar import FlightSettings
 from soarlab.report import compare
@@ -462,7 +463,7 @@ def test_derive_scenario_switches_controller_with_its_own_defaults():
     same = study.derive_scenario(base, backend="jsbsim", controller="qlearning")
     assert same.backend == "jsbsim" and same.controller.params == base.controller.params
     unknown = "controller: unknown controller 'warp'; expected one of "
-    unknown += "['climb_rule', 'cue_sarsa', 'fixed_bank', 'qlambda', 'qlearning', 'straight']"
+    unknown += str(controller_names())
     with pytest.raises(ParameterError, match=re.escape(unknown)):
         study.derive_scenario(base, controller="warp")
 
@@ -485,7 +486,7 @@ def test_parse_backends_and_controllers():
             study.parse_backends(bad)
     assert study.parse_controllers("straight,fixed_bank") == ("straight", "fixed_bank")
     unknown = "--controllers: unknown controller 'glide' in 'straight,glide'; expected some of "
-    unknown += "['climb_rule', 'cue_sarsa', 'fixed_bank', 'qlambda', 'qlearning', 'straight']"
+    unknown += str(controller_names())
     with pytest.raises(ParameterError, match=re.escape(unknown)):
         study.parse_controllers("straight,glide")
 
