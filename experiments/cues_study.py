@@ -72,7 +72,7 @@ def fly(scenario, *, table: Path | None = None):
     if table is not None:
         flight.learner.load_theta(table)
     with tempfile.TemporaryDirectory() as tmp:
-        sim.run(scenario, Path(tmp), progress=False, figures=False, flight=flight)
+        sim.run(scenario, Path(tmp), progress=False, flight=flight)
         traj = runs.read_trajectory(Path(tmp))
     return traj, getattr(flight.learner, "theta", np.empty(0))
 

@@ -67,7 +67,7 @@ def alpha_command(
     return target - wind_angle_of_attack_of(V_mps, gamma_rad, chi_rad, mu_rad, wn, we, wu)
 
 
-def _command(
+def alpha_command_at(
     mode: int, alpha_0_rad: float, k_q_s: float, authority_rad: float, state: AircraftState
 ) -> float:
     """``alpha_command`` at ``state``."""
@@ -131,7 +131,7 @@ class GammadotDamping:
     mode: ClassVar[int] = DAMPED
 
     def alpha_rad(self, state: AircraftState) -> float:
-        return _command(DAMPED, self.alpha_0_rad, self.k_q_s, self.authority_rad, state)
+        return alpha_command_at(DAMPED, self.alpha_0_rad, self.k_q_s, self.authority_rad, state)
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,7 +165,7 @@ class AirRelativeAlpha:
         return AIR_RELATIVE_DAMPED if self.k_q_s else AIR_RELATIVE
 
     def alpha_rad(self, state: AircraftState) -> float:
-        return _command(self.mode, self.alpha_0_rad, self.k_q_s, self.authority_rad, state)
+        return alpha_command_at(self.mode, self.alpha_0_rad, self.k_q_s, self.authority_rad, state)
 
 
 def wind_angle_of_attack_rad(state: AircraftState) -> float:

@@ -80,6 +80,7 @@ import numpy as np
 from soarlab.aircraft.base import AircraftState, Command
 from soarlab.aircraft.kinematics import wrap_angle_rad
 from soarlab.control.alpha import AlphaPolicy
+from soarlab.control.base import NoTheta
 from soarlab.control.variometer import PolarCoefficients, netto_mps, polar_sink_mps
 from soarlab.errors import ParameterError, check_finite, check_positive
 from soarlab.numerics import kernel
@@ -206,7 +207,7 @@ class EkfThermalConfig:
         return np.array([values[name] for name in PARAMETERS], dtype=np.float64)
 
 
-class EkfThermal:
+class EkfThermal(NoTheta):
     """The ArduSoar-style controller (module docstring) on the controller seam."""
 
     def __init__(

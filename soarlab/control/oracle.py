@@ -51,7 +51,8 @@ import numpy as np
 
 from soarlab.aircraft.base import AircraftState, Command
 from soarlab.atmosphere.allen import CEILING_H, contribution, height_terms
-from soarlab.control.alpha import AlphaPolicy, _command
+from soarlab.control.alpha import AlphaPolicy, alpha_command_at
+from soarlab.control.base import NoTheta
 from soarlab.control.ekf_thermal import circle_bank_target, toward
 from soarlab.errors import ParameterError, check_finite, check_positive
 from soarlab.numerics import kernel
@@ -171,7 +172,7 @@ class OracleConfig:
         return np.array([values[name] for name in PARAMETERS], dtype=np.float64)
 
 
-class Oracle:
+class Oracle(NoTheta):
     """The field-reading upper bound (module docstring). It needs the field: ``bind_field(field)``
     (``build_controller(..., field=...)`` does it) before ``reset``."""
 
@@ -230,7 +231,7 @@ class Oracle:
             state.chi_rad, state.airspeed_mps, state.mu_rad, self._alpha_policy.alpha_0_rad,
         )  # fmt: skip
         policy = self._alpha_policy
-        self._alpha_cmd = _command(policy.mode, alpha_0, policy.k_q_s, policy.authority_rad, state)
+        self._alpha_cmd = alpha_command_at(policy.mode, alpha_0, policy.k_q_s, policy.authority_rad, state)
         return Command(alpha_rad=self._alpha_cmd, beta_rad=0.0, mu_rad=mu)
 
     def pause(self) -> None:

@@ -132,7 +132,7 @@ def test_without_a_bound_field_the_tip_cue_is_a_clear_error() -> None:
     c = CueSarsaController(
         config, alpha_policy=ConstantAlpha(0.07), rng=np.random.default_rng(1), control_dt_s=DT
     )
-    with pytest.raises(ParameterError, match="bind_air"):
+    with pytest.raises(ParameterError, match="no wind field bound"):
         c.reset(make_state(0.0))
 
 

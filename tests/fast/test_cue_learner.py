@@ -30,7 +30,7 @@ def reference_run(flown, out_dir) -> None:
     learner to the flight's air)."""
     flight = batch.build_flight(flown)
     out_dir.mkdir()
-    sim.run(flown, out_dir, progress=False, figures=False, flight=flight)
+    sim.run(flown, out_dir, progress=False, flight=flight)
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -39,7 +39,7 @@ def test_the_cue_learner_flies_the_same_run_directory_on_both_engines(lab, tmp_p
     assert coverage.unsupported_reason(flown) is None
     reference, compiled = tmp_path / "reference", tmp_path / "fast"
     reference_run(flown, reference)
-    fast.run(flown, compiled, figures=False)
+    fast.run(flown, compiled)
     assert sorted(p.name for p in compiled.iterdir()) == sorted(p.name for p in reference.iterdir())
     for table in ("trajectory", "thermals", "theta"):
         pd.testing.assert_frame_equal(

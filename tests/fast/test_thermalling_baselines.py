@@ -41,8 +41,8 @@ def test_a_thermalling_baseline_flies_the_same_run_directory_on_both_engines(lab
     )
     reference, compiled = tmp_path / "reference", tmp_path / "fast"
     reference.mkdir()
-    sim.run(flown, reference, progress=False, figures=False, flight=reference_flight(flown))
-    fast.run(flown, compiled, figures=False)
+    sim.run(flown, reference, progress=False, flight=reference_flight(flown))
+    fast.run(flown, compiled)
     assert sorted(p.name for p in compiled.iterdir()) == sorted(p.name for p in reference.iterdir())
     for table in ("trajectory", "thermals"):
         pd.testing.assert_frame_equal(
