@@ -185,11 +185,20 @@ class Oracle(NoTheta):
         self.parameters = config.parameters(control_dt_s, airframe)
         """``PARAMETERS``, as the compiled engine takes them too."""
         self.memory = np.zeros(N_MEMORY)
-        self.field = field
+        self.field = None
+        if field is not None:
+            self.bind_field(field)
         self._alpha_cmd = math.nan
 
     def bind_field(self, field: Any) -> None:
-        """The thermal field the oracle reads (the one the aircraft flies in)."""
+        """The thermal field the oracle reads (the one the aircraft flies in). Its circles are planned
+        on Allen's profile (``thermal_updraft_mps``), so a field of another thermal model is refused."""
+        model = getattr(getattr(field, "model", None), "name", "allen")
+        if model != "allen":
+            raise ParameterError(
+                f"atmosphere.model.type: the oracle plans its circles on Allen's profile, so it flies "
+                f"only in allen thermals, got {model!r}"
+            )
         self.field = field
 
     @property
