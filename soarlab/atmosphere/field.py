@@ -57,8 +57,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from soarlab.atmosphere.allen import max_mean_radius_m
-from soarlab.atmosphere.lanes import HALF_LIFE, N_ACTING, RATE, TMID, D, lane_rows, life_all, refresh_lanes
-from soarlab.atmosphere.lifecycle import life_many
+from soarlab.atmosphere.lanes import A_LIFE, N_ACTING, lane_rows, life_all, refresh_lanes
 from soarlab.atmosphere.registry import ThermalModel, thermal_model, vertical_lanes
 from soarlab.errors import ParameterError, check_finite, check_non_negative, check_positive, check_range
 from soarlab.numerics import kernel
@@ -203,17 +202,11 @@ class _Window:
         )
 
     def life(self, t: float) -> NDArray[np.float64]:
-        out = np.empty(self.n)
-        rows = self.lanes[:, 0]
-        life_many(
-            np.full(self.n, t),
-            np.ascontiguousarray(rows[:, TMID]),
-            np.ascontiguousarray(rows[:, HALF_LIFE]),
-            np.ascontiguousarray(rows[:, D]),
-            np.ascontiguousarray(rows[:, RATE]),
-            out,
-        )
-        return out
+        """Each thermal's life coefficient at ``t``, by the lane kernels the blend uses."""
+        acting = np.empty((N_ACTING, self.n))
+        refresh_lanes(self.lanes, self.gen, t, acting)
+        life_all(self.lanes, self.gen, t, acting)
+        return acting[A_LIFE].copy()
 
 
 class ThermalField:

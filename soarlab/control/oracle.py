@@ -51,6 +51,7 @@ import numpy as np
 
 from soarlab.aircraft.base import AircraftState, Command
 from soarlab.atmosphere.allen import CEILING_H, contribution, height_terms
+from soarlab.atmosphere.field import ThermalField
 from soarlab.control.alpha import AlphaPolicy, alpha_command_at
 from soarlab.control.base import NoTheta
 from soarlab.control.ekf_thermal import circle_bank_target, toward
@@ -193,7 +194,7 @@ class Oracle(NoTheta):
     def bind_field(self, field: Any) -> None:
         """The thermal field the oracle reads (the one the aircraft flies in). Its circles are planned
         on Allen's profile (``thermal_updraft_mps``), so a field of another thermal model is refused."""
-        model = getattr(getattr(field, "model", None), "name", "allen")
+        model = field.model.name if isinstance(field, ThermalField) else "allen"
         if model != "allen":
             raise ParameterError(
                 f"atmosphere.model.type: the oracle plans its circles on Allen's profile, so it flies "
