@@ -21,12 +21,8 @@ def unsupported_reason(scenario: Scenario) -> str | None:
         return (
             f"controller {scenario.controller.type!r} (the fast engine flies {', '.join(FLOWN_CONTROLLERS)})"
         )
-    if scenario.backend == "jsbsim" and scenario.aircraft.options.get("roll_gradient"):
-        return "jsbsim with roll_gradient (the JSBSim fast loop does not feed the gradient's moment yet)"
     if scenario.controller.type == "cue_sarsa":
         params = scenario.controller.params or {}
         if any(float(params.get(key, 0.0)) > 0.0 for key in ("az_noise_mps2", "dw_noise_mps")):
             return "cue_sarsa with sensor noise (the fast engine flies its noise-free cues only)"
-        if scenario.backend == "jsbsim":
-            return "cue_sarsa on jsbsim (the JSBSim fast loop does not fly the cue learner yet)"
     return None

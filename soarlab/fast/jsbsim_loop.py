@@ -28,6 +28,7 @@ from numba import njit
 from soarlab._numba import drop_stale_cache, entry_point
 from soarlab.aircraft.jsbsim import kernels as jk
 from soarlab.aircraft.jsbsim import native
+from soarlab.control.cues import gradient_roll_rate_radps, wing_tips_m
 from soarlab.fast import kernels as fk
 from soarlab.fast.layout import (
     FLYING,
@@ -49,21 +50,26 @@ BACKEND_COLUMNS: Final = (
 """``JSBSimGlider.log_fields``'s keys, in order: the log columns after the fast engine's own."""
 
 # Counters in ``Loop.ints``.
-I_J, I_NJS, I_SUB, I_SUBSTEPS, I_STEPS, I_NOISE_K0, I_CHUNK, I_MODE, I_GROUND_ON = range(9)
-N_INTS = 9
+I_J, I_NJS, I_SUB, I_SUBSTEPS, I_STEPS, I_NOISE_K0, I_CHUNK, I_MODE, I_GROUND_ON, I_GRADIENT_NEW = range(10)
+N_INTS = 10
 # Floats in ``Loop.floats``: JSBSim's step, the origin of the local frame, the last density read; for
 # the compiled housekeeping, the density to hold (NaN: none), the sea-level pressure as built and its
-# scale (``JSBSimGlider._hold_density``), the height below which the ground reactions run (m).
-F_DT, F_X0, F_Y0, F_RHO, F_RHO_TARGET, F_SEA_LEVEL_PRESSURE, F_PRESSURE_SCALE, F_CONTACT_CHECK = range(8)
-N_FLOATS = 8
+# scale (``JSBSimGlider._hold_density``), the height below which the ground reactions run (m); with
+# ``roll_gradient`` the span between the wing tips (NaN: no gradient moment) and the last air roll rate
+# taken between them, to be written (``I_GRADIENT_NEW``) before the next JSBSim step.
+(F_DT, F_X0, F_Y0, F_RHO, F_RHO_TARGET, F_SEA_LEVEL_PRESSURE, F_PRESSURE_SCALE, F_CONTACT_CHECK, F_SPAN,
+ F_GRADIENT) = range(10)  # fmt: skip
+N_FLOATS = 10
 # The node addresses ``step`` reads and writes (``jsbsim_native``): the backend's LOOP_READS and
-# STATE_READS, the wind and surfaces it writes, the housekeeping's two, then the contact points' flags.
+# STATE_READS, the wind and surfaces it writes, the housekeeping's two, the gradient roll rate (without
+# ``roll_gradient`` another node, never written), then the contact points' flags.
 N_READS = 24
 N_WIND = N_READS
 N_SURFACES = N_WIND + 3
 N_SEA_LEVEL_PRESSURE = N_SURFACES + 3
 N_GROUND_REACTIONS = N_SEA_LEVEL_PRESSURE + 1
-N_CONTACTS = N_GROUND_REACTIONS + 1
+N_GRADIENT = N_GROUND_REACTIONS + 1
+N_CONTACTS = N_GRADIENT + 1
 # What ``after_run`` and ``step`` ask of the Python loop next.
 GO_ON, CHUNK_DONE, FLIGHT_DONE = range(3)
 _LAYOUT_STATUS = np.array([FLYING, NON_FINITE, GROUND_CONTACT, ZERO_SPEED, STALL, LOSS_OF_CONTROL])
@@ -161,6 +167,24 @@ def _take_state(s, t, x, y, z, values, wn, we, wu, status, alpha_air, beta_air) 
     s.status = _LAYOUT_STATUS[status]
 
 
+@njit(cache=True, inline="always")
+def _feed_gradient(p, s, fb, ib, floats, span: float, t: float) -> bool:
+    """``JSBSimGlider._feed_gradient``: the air roll rate of the wing tips' updraft difference at the
+    roll-out's state (``cues.wing_tips_m``, ``kernels._wind``, ``cues.gradient_roll_rate_radps``) into
+    ``floats[F_GRADIENT]``; whether the field failed (as the reference's wind query raising)."""
+    xr, yr, zr, xl, yl, zl = wing_tips_m(
+        s.x_m, s.y_m, s.z_m, s.chi_rad, s.gamma_rad, s.beta_rad, s.mu_rad, span
+    )  # fmt: skip
+    lanes, gen, noise, k0, acting = (
+        _v3(fb, ib, LANES), _v1(ib, ib, GEN), _v2(fb, ib, NOISE), _v1(ib, ib, INTS)[I_NOISE_K0],
+        _v2(fb, ib, ACTING),
+    )  # fmt: skip
+    right = fk._wind(p, s, lanes, gen, noise, k0, xr, yr, zr, t, acting)[2]
+    left = fk._wind(p, s, lanes, gen, noise, k0, xl, yl, zl, t, acting)[2]
+    floats[F_GRADIENT] = gradient_roll_rate_radps(right, left, span)
+    return s.error != 0
+
+
 @njit(cache=True, error_model="numpy")
 def begin(params, st, fb, ib, t, x, y, z, values, wn, we, wu, status, alpha_air, beta_air):
     """After ``JSBSimGlider.reset``: its state into the roll-out, the guarded learner's reset and the
@@ -219,6 +243,11 @@ def after_run(
     _take_state(s, t, x, y, z, values, wn, we, wu, code, alpha_air, beta_air)
     if code != jk.FLYING:
         return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib, False)
+    span = floats[F_SPAN]
+    if span == span:  # roll_gradient: JSBSimGlider._feed_gradient at the state just read
+        if _feed_gradient(p, s, fb, ib, floats, span, t):
+            return n_ft, e_ft, d_ft, 0.0, 0.0, 0.0, _end(params, st, fb, ib, False)
+        ints[I_GRADIENT_NEW] = 1
     ints[I_J] = 0
     ints[I_SUB] += 1
     if ints[I_SUB] < ints[I_SUBSTEPS]:
@@ -279,6 +308,10 @@ def step(params, st, fb, ib, nodes) -> int:
         phidot, vt, rho, vn, ve, vd, u, v, w, udot, vdot, wdot, p_rate, q_rate, r_rate,
     )  # fmt: skip
     if go != FLIGHT_DONE:
+        ints = _v1(ib, ib, INTS)
+        if ints[I_GRADIENT_NEW]:
+            native.put(nodes[N_GRADIENT], _v1(fb, ib, FLOATS)[F_GRADIENT])
+            ints[I_GRADIENT_NEW] = 0
         native.put(nodes[N_WIND], wn_ft)
         native.put(nodes[N_WIND + 1], we_ft)
         native.put(nodes[N_WIND + 2], wd_ft)
@@ -333,6 +366,7 @@ def fly(rollout, batch, on_progress=None) -> None:
     floats[F_SEA_LEVEL_PRESSURE] = handles.sea_level_pressure_psf
     floats[F_PRESSURE_SCALE] = handles.pressure_scale
     floats[F_CONTACT_CHECK] = CONTACT_CHECK_M
+    floats[F_SPAN] = np.nan if handles.gradient is None else handles.gradient[1]
     ints[I_GROUND_ON] = handles.ground_reactions_on
     rows = {name: getattr(batch, name)[0] for name in ("theta", "phi_prev", "lanes", "noise", "uniforms")}
     rows |= {name: getattr(batch, name)[0] for name in ("traj", "theta_log", "therm", "acting", "F", "q")}
@@ -382,7 +416,7 @@ def fly(rollout, batch, on_progress=None) -> None:
     if why is not None:
         warnings.warn(f"soarlab: JSBSim's nodes through Python calls, a quarter slower: {why}", stacklevel=2)
     if nodes is None:
-        _python_loop(aircraft, params, st, fb, ib, go, wind, surfaces, drain, feed)
+        _python_loop(aircraft, params, st, fb, ib, go, wind, surfaces, drain, feed, ints, floats)
         kept = (None, None)  # the backend's own housekeeping ran
     else:
         _native_loop(aircraft, params, st, fb, ib, nodes, go, wind, surfaces, drain, feed)
@@ -402,8 +436,9 @@ def _nodes(aircraft) -> tuple[np.ndarray | None, str | None]:
     reads = [getter.__self__ for getter in (*handles.loop_getters, *handles.state_getters)]
     writes = [setter.__self__ for setter in (*handles.set_wind, *handles.set_surfaces)]
     housekeeping = [handles.nodes["sea_level_pressure"], handles.nodes["ground_reactions"]]
+    gradient = housekeeping[0] if handles.gradient is None else handles.gradient[0]
     contacts = [getter.__self__ for getter in handles.contacts]
-    return native.addresses([*reads, *writes, *housekeeping, *contacts])
+    return native.addresses([*reads, *writes, *housekeeping, gradient, *contacts])
 
 
 def _native_loop(aircraft, params, st, fb, ib, nodes, go, wind, surfaces, drain, feed) -> None:
@@ -427,8 +462,9 @@ def _native_loop(aircraft, params, st, fb, ib, nodes, go, wind, surfaces, drain,
             go = GO_ON
 
 
-def _python_loop(aircraft, params, st, fb, ib, go, wind, surfaces, drain, feed) -> None:
-    """JSBSim's steps, reads and writes from Python, the rest one compiled ``after_run`` call."""
+def _python_loop(aircraft, params, st, fb, ib, go, wind, surfaces, drain, feed, ints, floats) -> None:
+    """JSBSim's steps, reads and writes from Python, the rest one compiled ``after_run`` call (``ints``
+    and ``floats``: the views of the counters and floats in the buffers)."""
     from soarlab.errors import BackendError
 
     handles = aircraft.loop_handles()
@@ -440,6 +476,7 @@ def _python_loop(aircraft, params, st, fb, ib, go, wind, surfaces, drain, feed) 
     g0, g1, g2, g3, g4, g5, g6, g7, g8, g9, g10, g11 = handles.loop_getters
     h0, h1, h2, h3, h4, h5, h6, h7, h8, h9, h10, h11 = handles.state_getters
     housekeeping = handles.housekeeping
+    set_gradient = None if handles.gradient is None else handles.gradient[0].set_double_value
     wn_ft, we_ft, wd_ft = wind
     elevator, aileron, rudder = surfaces
     while go != FLIGHT_DONE:
@@ -461,6 +498,9 @@ def _python_loop(aircraft, params, st, fb, ib, go, wind, surfaces, drain, feed) 
             beta, phi, theta, alphadot, betadot, phidot, vt, rho, vn, ve, vd, u, v, w, udot, vdot, wdot,
             p, q, r,
         )  # fmt: skip
+        if ints[I_GRADIENT_NEW]:
+            set_gradient(floats[F_GRADIENT])
+            ints[I_GRADIENT_NEW] = 0
         if go == CHUNK_DONE:
             drain()
             feed()

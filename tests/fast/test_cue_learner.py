@@ -4,7 +4,8 @@ Both paths call the same kernels (``cues.wing_tips_m``, ``cue_sarsa.cue_state``,
 ``bank_toward``, ``bank_level_of``) and ask the same field for the wing tips' updraft (the engine through
 ``kernels._wind``), so every logged value, the table included, agrees to the bit. The cases: a young
 thermal with much exploration (ties and random actions), and a small arena whose guard takes over and
-hands back in still air (the learner resumes from the aircraft's bank).
+hands back in still air (the learner resumes from the aircraft's bank); and on the JSBSim twin, with
+and without the gradient's rolling moment.
 """
 
 from __future__ import annotations
@@ -57,11 +58,53 @@ def test_the_cue_learner_flies_the_same_run_directory_on_both_engines(lab, tmp_p
     assert any(value != 0.0 for row in table for value in row)
 
 
-def test_noisy_cues_and_jsbsim_are_left_to_the_readable_loop(lab):
+@pytest.mark.parametrize("gradient", ["gradient moment", "cue only"])
+def test_the_cue_learner_on_the_twin_flies_the_same_run_directory_on_both_engines(
+    lab, tmp_path, gradient, monkeypatch
+):
+    """The JSBSim fast loop with the cue learner, and with ``roll_gradient`` the tips' air roll rate
+    written after every step as ``JSBSimGlider._feed_gradient`` writes it (the loop takes the tips'
+    updraft from the lanes, the backend from the field's point query). The gradient case flies with
+    JSBSim's nodes through Python calls too."""
+    from soarlab.fast import jsbsim_loop
+
+    options = ["aircraft.options={roll_gradient: true}"] if gradient == "gradient moment" else []
+    flown = lab.scenario(
+        "learner_young_thermal_cues", "duration_s=12", "controller.params.epsilon=0.3", *options,
+        backend="jsbsim",
+    )  # fmt: skip
+    assert coverage.unsupported_reason(flown) is None
+    reference = tmp_path / "reference"
+    reference_run(flown, reference)
+    traj = runs.read_trajectory(reference)
+    assert traj["updated"].sum() >= 8 and traj["bank_level"].nunique() >= 2
+    calls = ("compiled", "python") if gradient == "gradient moment" else ("compiled",)
+    for call in calls:
+        monkeypatch.setattr(jsbsim_loop, "NATIVE_NODES", call == "compiled")
+        compiled = tmp_path / f"fast_{call}"
+        fast.run(flown, compiled)
+        for table in ("trajectory", "thermals", "theta"):
+            pd.testing.assert_frame_equal(
+                runs.read_table(reference, table), runs.read_table(compiled, table), check_exact=True
+            )
+        assert (compiled / "theta_final.json").read_bytes() == (reference / "theta_final.json").read_bytes()
+        lab.assert_same_summary(runs.read_summary(reference), runs.read_summary(compiled))
+
+
+def test_the_gradient_moment_changes_the_twin_flight(lab):
+    """The moment acts in the fast loop: the same flight with it rolls otherwise than without it.
+    (``tests/aircraft/test_roll_gradient.py`` checks the moment itself against strip theory.)"""
+    base = ("learner_young_thermal_cues", "duration_s=12")
+    on = fast.fly_one(
+        lab.scenario(*base, "aircraft.options={roll_gradient: true}", backend="jsbsim"), keep_trajectory=True
+    )
+    off = fast.fly_one(lab.scenario(*base, backend="jsbsim"), keep_trajectory=True)
+    assert (on.trajectory["mu_rad"] - off.trajectory["mu_rad"]).abs().max() > 1e-6
+
+
+def test_noisy_cues_are_left_to_the_readable_loop(lab):
     noisy = lab.scenario("learner_young_thermal_cues", "controller.params.dw_noise_mps=0.01")
     assert "sensor noise" in coverage.unsupported_reason(noisy)
-    twin = lab.scenario("learner_young_thermal_cues", backend="jsbsim")
-    assert "jsbsim" in coverage.unsupported_reason(twin)
 
 
 TRAINED_TABLE = Path(__file__).resolve().parents[2] / "docs" / "results" / "cues" / "table.json"

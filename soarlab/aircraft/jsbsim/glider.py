@@ -540,6 +540,9 @@ class LoopHandles(NamedTuple):
     finish: Callable[[float | None, bool | None], None]
     """After the loop: take over its pressure scale and ground-reaction switch (None: the glider's own
     ``housekeeping`` kept them) and forget the state, so that ``step`` asks for ``reset`` first."""
+    gradient: tuple[Any, float] | None
+    """With ``roll_gradient``: the gradient roll rate's property node (``twin.GRADIENT_ROLL_RATE``) and
+    the span (m) whose tips it is taken between; None without it."""
 
 
 class JSBSimGlider:
@@ -635,8 +638,9 @@ class JSBSimGlider:
         self._gradient = self._roll_gradient(roll_gradient, manager)
 
     def _roll_gradient(self, enabled: bool, manager: Any) -> Any:
-        """The setter of the model's gradient roll rate (``twin.GRADIENT_ROLL_RATE``) and the span, when
-        ``roll_gradient``; else None, and JSBSim's external reactions stay off (as without the option)."""
+        """The property node of the model's gradient roll rate (``twin.GRADIENT_ROLL_RATE``) and the span,
+        when ``roll_gradient``; else None, and JSBSim's external reactions stay off (as without the
+        option)."""
         if not isinstance(enabled, bool):
             raise ParameterError(f"roll_gradient: expected true or false, got {enabled!r}")
         if not enabled:
@@ -651,12 +655,12 @@ class JSBSimGlider:
                 f"moment ({GRADIENT_ROLL_RATE}; python -m soarlab.aircraft.jsbsim.twin writes it)"
             )
         self.fdm["simulation/models/FGExternalReactions/enabled"] = 1.0
-        return manager.get_node(GRADIENT_ROLL_RATE).set_double_value, float(span)
+        return manager.get_node(GRADIENT_ROLL_RATE), float(span)
 
     def _feed_gradient(self, state: AircraftState) -> None:
         """Write the air roll rate of the updraft difference between the wing tips at ``state``
         (``cues.wing_tips_m``, ``cues.gradient_roll_rate_radps``), held over the next step."""
-        set_rate, span = self._gradient
+        node, span = self._gradient
         xr, yr, zr, xl, yl, zl = wing_tips_m(
             state.x_m,
             state.y_m,
@@ -668,7 +672,7 @@ class JSBSimGlider:
             span,
         )
         wind = self._wind_at_point
-        set_rate(
+        node.set_double_value(
             gradient_roll_rate_radps(wind(xr, yr, zr, state.t_s)[2], wind(xl, yl, zl, state.t_s)[2], span)
         )
 
@@ -844,6 +848,7 @@ class JSBSimGlider:
             housekeeping=self._housekeeping,
             share_work=self._share_work,
             finish=self._finish_loop,
+            gradient=self._gradient,
         )
 
     # -- internals -------------------------------------------------------------------------------
