@@ -6,8 +6,8 @@ unreadable files and command-line options.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
+from unittest import mock
 
 import pytest
 
@@ -132,17 +132,25 @@ def _latin_1_theta(directory: Path) -> Path:
     return _write_bytes(directory / "theta.json", '{"format": "caf\u00e9"}'.encode("latin-1"))
 
 
+def _no_flight(*args, **kwargs):
+    raise AssertionError("a flight started before the bad input was refused")
+
+
 def check_refused(argv: list[str], expected: str, capsys, workdir: Path) -> str:
-    started = time.perf_counter()
-    code = main(argv)
-    elapsed_s = time.perf_counter() - started
+    """``main(argv)`` refuses with exit code 2 and ``expected`` in a short message on stderr, before
+    anything flies (the readable loop's and the fast engine's flights raise here) or is written."""
+    from soarlab import sim
+    from soarlab.fast import engine
+
+    with mock.patch.object(sim, "fly", _no_flight), mock.patch.object(engine, "_fly_rollouts", _no_flight):
+        code = main(argv)
     captured = capsys.readouterr()
     assert code == 2, captured
     assert captured.out == ""
     assert expected in captured.err, captured.err[:2000]
     assert len(captured.err) < 10_000
     assert "Traceback" not in captured.err
-    assert elapsed_s < 60.0
+    assert "a flight started" not in captured.err
     assert sorted(p.name for p in workdir.iterdir()) == ["input"]  # nothing written
     return captured.err
 
