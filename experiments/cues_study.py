@@ -198,6 +198,8 @@ def long_flight(args) -> None:
         ("paper_qlearning", paper),
         ("baseline_climb_rule", rule),
     ):
+        if args.only and variant not in args.only:
+            continue
         scenarios = [rollout_scenario(scenario, i) for i in range(args.n)]
         for index, (traj, _, error) in enumerate(fly_many(scenarios, args.engine)):
             m = {} if traj is None else condition_metrics(traj)
@@ -241,6 +243,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True)
     p.add_argument("--backend", default=None)
     p.add_argument("--engine", choices=("fast", "reference"), default="fast")
+    p.add_argument("--only", action="append", default=[], metavar="VARIANT", help="fly only these variants")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(handler=long_flight)
     args = parser.parse_args(argv)
