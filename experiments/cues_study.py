@@ -3,6 +3,8 @@
     python experiments/cues_study.py train --out runs/cues/table.json [--episodes 180] [--set K=V]
     python experiments/cues_study.py evaluate --table runs/cues/table.json --seeds eval \
         --out runs/cues/eval.csv
+    python experiments/cues_study.py long --table runs/cues/table.json --out runs/cues/long.csv
+    python experiments/cues_study.py death-probe --table runs/cues/table.json
 
 ``train`` flies pooled episodes on training seeds, one Q table carried across them (online learning
 within each flight, the table kept from one flight to the next): the conditions in turn (young thermal,
@@ -17,12 +19,18 @@ learning online within each flight, each roll-out from the same table) and of th
 training or choosing. It writes one row per roll-out (``soarlab.study.conditions.condition_metrics``)
 and prints the five criteria (``soarlab.study.criteria.evaluate``).
 
-Engine and timing: the compiled engine (``--engine fast``, default) flies the point-mass roll-outs at the
-scenarios' own 1 ms control period, all of a cell in lockstep; ``--engine reference`` uses the readable
-loop (needed for the JSBSim twin and for noisy cues), and ``--timing coarse`` a 0.01 s control period
-with RK4 over 0.01 s, about 100 simulated seconds per wall second there. The cue learner decides once a
-second either way. The paper's learner (``paper_qlearning``) is flown from the learner study's own
-scenario files (``scenarios/learner_*.yaml``) at their timing, from the same roll-out seeds.
+``long`` flies ``long_flight_cues``; ``death-probe`` prints what the climb cue reads after the thermal's
+death on the development roll-outs (``death_probe``).
+
+Engine and timing: the compiled engine (``--engine fast``, default) flies the roll-outs at the
+scenarios' own 1 ms control period, on the point mass all of a cell in lockstep, on the JSBSim twin
+(``--backend jsbsim``, its gradient moment included) through its compiled loop one after the other;
+``--engine reference`` uses the readable loop (the same run directories; needed for noisy cues), and
+``--timing coarse`` a 0.01 s control period with RK4 over 0.01 s. The cue learner decides once a second
+either way. ``--set`` applies to the cue learner and the baselines (controller parameters to the learner
+only). The paper's learner (``paper_qlearning``) is flown from the learner study's own scenario files
+(``scenarios/learner_*.yaml``, ``long_flight.yaml``) at their timing, from the same roll-out seeds,
+without ``--set``.
 """
 
 from __future__ import annotations
@@ -183,13 +191,14 @@ def evaluate(args) -> None:
 def long_flight(args) -> None:
     """``long_flight_cues.yaml``'s 20 roll-outs (its own seeds) per controller: the median altitude
     change of the cue learner (warm-started from ``--table``, learning online), ``climb_rule`` and the
-    paper's learner (``long_flight.yaml``)."""
+    paper's learner (``long_flight.yaml``, as the learner study flies it). ``--set`` applies to the cue
+    learner and ``climb_rule`` (their controller parameters to the learner only), as in ``evaluate``."""
     table = Path(args.table) if args.table else None
     base = load_scenario("scenarios/long_flight_cues.yaml", args.set, backend=args.backend)
     paper = load_scenario("scenarios/long_flight.yaml", backend=args.backend)
     rule = load_scenario(
         "scenarios/long_flight_cues.yaml",
-        ["controller.type=climb_rule", "controller.params={}"],
+        [*args.set, "controller.type=climb_rule", "controller.params={}"],
         backend=args.backend,
     )
     rows = []
@@ -208,9 +217,49 @@ def long_flight(args) -> None:
             )
         done = [r.get("altitude_change_m", np.nan) for r in rows if r["variant"] == variant]
         print(variant, "long_flight", f"median dz {np.nanmedian(done):+.1f} m", flush=True)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    pd.DataFrame(rows).to_csv(out, index=False)
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        pd.DataFrame(rows).to_csv(out, index=False)  # after each controller: the flown ones are kept
+
+
+def death_probe(args) -> None:
+    """The climb cue in the ``--window`` s after the thermal's death, on the development roll-outs of
+    the thermal-death condition: the cue learner (warm-started from ``--table``) and ``straight`` from the
+    same starts, on the compiled point mass. The cue is the energy rate over each second minus the reward
+    baseline (the learner's reward, ``cue_sarsa.CueSarsaController._decide``); printed are the shares of
+    seconds above, below and within the middle level (``+-climb_width / 2``), the cue's standard
+    deviation, the peak-to-peak altitude about a straight-line trend, and the mean |mu|."""
+    table = Path(args.table) if args.table else None
+    for controller in ("cue_sarsa", "straight"):
+        scenarios = [scenario_for("thermal_death", controller, "dev", i, "native") for i in range(args.n)]
+        if controller == "cue_sarsa":
+            scenarios = [with_table(s, table) for s in scenarios]
+        config = sim.build(scenario_for("thermal_death", "cue_sarsa", "dev", 0, "native")).learner.config
+        half = config.climb_width_mps / 2.0
+        high = low = total = 0
+        spread, peak, mu = [], [], []
+        for s, (traj, _, error) in zip(scenarios, fly_many(scenarios, "fast"), strict=True):
+            if error:
+                raise SystemExit(f"{controller}: {error}")
+            t0 = death_time_s(s)
+            t, z = traj["t_s"].to_numpy(), traj["z_m"].to_numpy()
+            grid = np.arange(t0, t0 + args.window + 1e-9, config.decision_s)
+            cue = np.diff(np.interp(grid, t, traj["energy_height_m"].to_numpy())) / config.decision_s
+            cue -= config.reward_baseline_mps
+            high += int((cue > half).sum())
+            low += int((cue < -half).sum())
+            total += len(cue)
+            spread.append(float(np.std(cue)))
+            window = (t >= t0) & (t <= t0 + args.window)
+            tw, zw = t[window], z[window]
+            peak.append(float(np.ptp(zw - np.polyval(np.polyfit(tw, zw, 1), tw))))
+            mu.append(float(np.degrees(np.abs(traj["mu_rad"].to_numpy()[window])).mean()))
+        print(
+            f"{controller}: climb cue high {high / total:.2f}, low {low / total:.2f}, "
+            f"middle {1 - (high + low) / total:.2f}; std {np.mean(spread):.2f} m/s; "
+            f"detrended altitude peak-to-peak (median) {np.median(peak):.1f} m; "
+            f"mean |mu| {np.mean(mu):.1f} deg"
+        )
 
 
 def main(argv=None) -> int:
@@ -246,6 +295,11 @@ def main(argv=None) -> int:
     p.add_argument("--only", action="append", default=[], metavar="VARIANT", help="fly only these variants")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(handler=long_flight)
+    p = sub.add_parser("death-probe")
+    p.add_argument("--table", default=None)
+    p.add_argument("--n", type=int, default=20)
+    p.add_argument("--window", type=float, default=60.0)
+    p.set_defaults(handler=death_probe)
     args = parser.parse_args(argv)
     np.seterr(all="ignore")
     args.handler(args)

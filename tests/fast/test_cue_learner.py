@@ -111,7 +111,10 @@ TRAINED_TABLE = Path(__file__).resolve().parents[2] / "docs" / "results" / "cues
 ROLLOUTS = 20
 
 
-def test_the_trained_cue_learner_circles_and_climbs_in_the_young_thermal(lab):
+COARSE = ("timing.control_dt_s=0.01", "timing.physics_substeps=1")
+
+
+def young_thermal_climbs(lab, *overrides: str) -> None:
     """The table ``docs/learner_cues.md`` reports (``experiments/cues_study.py train``), warm-starting
     the 20 seeded roll-outs of ``scenarios/learner_young_thermal_cues.yaml`` on the compiled point
     mass, still learning online, against ``climb_rule`` from the same starts. The thresholds are the
@@ -122,8 +125,8 @@ def test_the_trained_cue_learner_circles_and_climbs_in_the_young_thermal(lab):
     from soarlab.study.conditions import condition_metrics
     from soarlab.study.criteria import GAIN_FRACTION
 
-    learner = lab.scenario("learner_young_thermal_cues", f"controller.warm_start={TRAINED_TABLE}")
-    rule = lab.scenario("learner_young_thermal_cues", "controller={type: climb_rule}")
+    learner = lab.scenario("learner_young_thermal_cues", f"controller.warm_start={TRAINED_TABLE}", *overrides)
+    rule = lab.scenario("learner_young_thermal_cues", "controller={type: climb_rule}", *overrides)
     medians, in_lift = {}, {}
     for name, scenario in (("learner", learner), ("climb_rule", rule)):
         results = fast.fly([rollout_scenario(scenario, i) for i in range(ROLLOUTS)], keep_trajectory=True)
@@ -133,3 +136,15 @@ def test_the_trained_cue_learner_circles_and_climbs_in_the_young_thermal(lab):
     assert in_lift["learner"] > 10.0, f"mean |mu| in lift {in_lift['learner']:.1f} deg: it does not circle"
     assert medians["learner"] > 0.0, f"median altitude change {medians['learner']:+.1f} m: it does not climb"
     assert medians["learner"] >= GAIN_FRACTION * medians["climb_rule"], medians
+
+
+def test_the_trained_cue_learner_circles_and_climbs_in_the_young_thermal(lab):
+    """``young_thermal_climbs`` at the scenario's own 1 ms control period, as the study flies it."""
+    young_thermal_climbs(lab)
+
+
+def test_the_trained_cue_learner_circles_and_climbs_at_a_coarse_period(lab):
+    """``young_thermal_climbs`` at the study's coarse timing (``cues_study.py --timing coarse``: 0.01 s
+    control period, one RK4 step each), ten times fewer steps, so the quick tier keeps the claim: the
+    learner still decides once a second, and the thresholds are the same."""
+    young_thermal_climbs(lab, *COARSE)
