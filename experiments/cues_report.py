@@ -10,7 +10,8 @@ its interquartile range, mean |mu|, the sink and |mu| after the death; the five 
 backend (``soarlab.study.criteria.evaluate``); and the long flight's median altitude change and flight
 time. The figure puts the criteria's measures side by side, one panel each, every controller with a
 box per backend and every roll-out a dot: the young thermal's altitude change, |mu| in the 60 s after
-the death, still air's mean |mu| (the criteria's 5 deg drawn), and the long flight's altitude change.
+the death, still air's mean |mu| (the criteria's 5 deg drawn), and the long flight's time aloft (its
+altitude change is the table's: every flight so far ends on the ground).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ PANELS = (  # (condition, column, title, criterion line)
     ("thermal_death", "mean_abs_mu_after_death_deg", "thermal death: |mu| in the 60 s after (deg)",
      STILL_MU_DEG),
     ("still_air", "mean_abs_mu_deg", "still air: mean |mu| (deg)", STILL_MU_DEG),
-    ("long_flight", "altitude_change_m", "long flight (1200 s from 300 m): altitude change (m)", 0.0),
+    ("long_flight", "t_end_s", "long flight (1200 s from 300 m): time aloft (s)", None),
 )  # fmt: skip
 
 
@@ -82,7 +83,7 @@ def table(frame: pd.DataFrame) -> str:
 
 
 def criteria_table(frame: pd.DataFrame) -> str:
-    """The five criteria per learner and backend: the number and whether it is met."""
+    """The five criteria per learner (and ``climb_rule``) and backend: the number and whether it is met."""
     lines = [
         "| backend | controller | still air: mean abs mu (deg) | still air: sink / straight's | "
         "young: median dz (m) | young: half of climb_rule's median dz (m) | "
@@ -98,7 +99,9 @@ def criteria_table(frame: pd.DataFrame) -> str:
         rows = frame[frame["backend"] == backend]
         if not len(rows):
             continue
-        result = evaluate(rows).set_index("variant")
+        # climb_rule judged as a learner too (its gain criterion then holds by construction)
+        rule = rows[rows["variant"] == "baseline_climb_rule"].assign(variant="climb_rule")
+        result = evaluate(pd.concat([rows, rule], ignore_index=True)).set_index("variant")
         for variant in ordered(result.index):
             r = result.loc[variant]
             still, ratio = r.get("still_mu_deg", nan), r.get("still_sink_ratio", nan)
@@ -159,7 +162,8 @@ def figure(frame: pd.DataFrame, out: Path) -> None:
                 ax.plot([x] * len(values), values, ".", color="k", alpha=0.35, markersize=3)
         ax.set_xticks(range(len(names)), [label(n) for n in names], rotation=20)
         ax.set_xlim(-0.6, len(names) - 0.4)
-        ax.axhline(line, color="grey", linewidth=0.8, linestyle="--" if line else "-")
+        if line is not None:
+            ax.axhline(line, color="grey", linewidth=0.8, linestyle="--" if line else "-")
         ax.set_title(title, fontsize=9)
     axes[0][0].legend(
         handles=[Patch(facecolor=COLOURS[b], alpha=0.6, label=b) for b in BACKENDS],
