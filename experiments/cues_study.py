@@ -225,16 +225,21 @@ def long_flight(args) -> None:
 def death_probe(args) -> None:
     """The climb cue in the ``--window`` s after the thermal's death, on the development roll-outs of
     the thermal-death condition: the cue learner (warm-started from ``--table``) and ``straight`` from the
-    same starts, on the compiled point mass. The cue is the energy rate over each second minus the reward
-    baseline (the learner's reward, ``cue_sarsa.CueSarsaController._decide``); printed are the shares of
-    seconds above, below and within the middle level (``+-climb_width / 2``), the cue's standard
-    deviation, the peak-to-peak altitude about a straight-line trend, and the mean |mu|."""
+    same starts, on the compiled engine (``--backend``, ``--set`` as in ``evaluate``). The cue is the
+    energy rate over each second minus the reward baseline (the learner's reward,
+    ``cue_sarsa.CueSarsaController._decide``); printed are the shares of seconds above, below and within
+    the middle level (``+-climb_width / 2``), the cue's standard deviation, the peak-to-peak altitude
+    about a straight-line trend, and the mean |mu|."""
     table = Path(args.table) if args.table else None
     for controller in ("cue_sarsa", "straight"):
-        scenarios = [scenario_for("thermal_death", controller, "dev", i, "native") for i in range(args.n)]
+        scenarios = [
+            scenario_for("thermal_death", controller, "dev", i, "native", args.set, args.backend)
+            for i in range(args.n)
+        ]
         if controller == "cue_sarsa":
             scenarios = [with_table(s, table) for s in scenarios]
-        config = sim.build(scenario_for("thermal_death", "cue_sarsa", "dev", 0, "native")).learner.config
+        learner = scenario_for("thermal_death", "cue_sarsa", "dev", 0, "native", args.set, args.backend)
+        config = sim.build(learner).learner.config
         half = config.climb_width_mps / 2.0
         high = low = total = 0
         spread, peak, mu = [], [], []
@@ -299,6 +304,8 @@ def main(argv=None) -> int:
     p.add_argument("--table", default=None)
     p.add_argument("--n", type=int, default=20)
     p.add_argument("--window", type=float, default=60.0)
+    p.add_argument("--backend", default=None)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.set_defaults(handler=death_probe)
     args = parser.parse_args(argv)
     np.seterr(all="ignore")
