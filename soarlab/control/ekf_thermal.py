@@ -79,7 +79,7 @@ import numpy as np
 
 from soarlab.aircraft.base import AircraftState, Command
 from soarlab.aircraft.kinematics import wrap_angle_rad
-from soarlab.control.alpha import AlphaPolicy
+from soarlab.control.alpha import AlphaPolicy, alpha_command_at
 from soarlab.control.base import NoTheta
 from soarlab.control.variometer import PolarCoefficients, netto_mps, polar_sink_mps
 from soarlab.errors import ParameterError, check_finite, check_positive
@@ -88,34 +88,44 @@ from soarlab.units import G_MPS2, RAD_PER_DEG
 
 CRUISE, THERMAL = 0, 1
 """Modes (``MEMORY``'s ``mode``)."""
+CRUISES: Final = ("straight", "search")
+"""``cruise``: wings level on the course the glider has, or search legs (module docstring)."""
 
 PARAMETERS: Final = (
     "control_dt_s", "ekf_steps", "vspeed_mps", "q_strength_var", "q_position_var", "r_var",
     "p_strength_var", "p_radius_var", "p_position_var", "initial_radius_m", "radius_floor_m",
     "distance_ahead_m", "min_thermal_s", "min_cruise_s", "thermal_bank_rad", "max_bank_step_rad",
     "trigger_gain", "polar_K", "polar_CD0", "polar_CdL", "polar_CLmin", "polar_k", "radial_gain",
-    "course_gain_per_s", "bank_max_rad", "mccready_mps", "height_margin_m",
+    "course_gain_per_s", "bank_max_rad", "mccready_mps", "height_margin_m", "thermal_alpha_rad",
+    "max_alpha_step_rad", "search", "climb_exit_mps",
 )  # fmt: skip
 """The entries of the parameter array ``ekf_thermal_act`` takes, in order."""
 (
     E_DT, E_EKF_STEPS, E_VSPEED, E_Q_W, E_Q_XY, E_R, E_P_W, E_P_R, E_P_XY, E_R_INIT, E_R_FLOOR, E_AHEAD,
     E_MIN_THERMAL, E_MIN_CRUISE, E_BANK, E_MAX_STEP, E_TRIGGER_GAIN, E_K, E_CD0, E_CDL, E_CLMIN, E_KIND,
-    E_RADIAL_GAIN, E_COURSE_GAIN, E_BANK_MAX, E_MCCREADY, E_HEIGHT_MARGIN,
+    E_RADIAL_GAIN, E_COURSE_GAIN, E_BANK_MAX, E_MCCREADY, E_HEIGHT_MARGIN, E_THERMAL_ALPHA, E_ALPHA_STEP,
+    E_SEARCH, E_CLIMB_EXIT,
 ) = range(len(PARAMETERS))  # fmt: skip
 
 MEMORY: Final = (
     "mode", "t_mode_start_s", "trigger_mps", "netto_mps", "climb_mps", "z_start_m", "centre_x_m",
     "centre_y_m", "mu_cmd_rad", "countdown", "resync", "thermalability_mps",
-    "W", "R", "X", "Y", *(f"P{i}{j}" for i in range(4) for j in range(4)),
+    "W", "R", "X", "Y", *(f"P{i}{j}" for i in range(4) for j in range(4)), "alpha_0_rad",
+    "leg", "course_rad", "steering",
 )  # fmt: skip
 """The entries of the memory array: mode and timers, the filters, the bank command, then the EKF's
-state ``[W, R, x, y]`` and its covariance, row by row."""
+state ``[W, R, x, y]`` and its covariance, row by row, then the alpha the alpha policy is to hold,
+the search legs flown, the search course and whether it is held."""
 (
     M_MODE, M_T_START, M_TRIGGER, M_NETTO, M_CLIMB, M_Z_START, M_CX, M_CY, M_MU_CMD, M_COUNTDOWN, M_RESYNC,
     M_THERMALABILITY,
 ) = range(12)  # fmt: skip
 M_X: Final = 12
 M_P: Final = 16
+M_ALPHA_0: Final = 32
+M_LEG, M_COURSE, M_STEERING = 33, 34, 35
+GOLDEN_FRACTION: Final = 0.5 * (math.sqrt(5.0) - 1.0)
+"""The search legs' offsets: ``sin(offset)`` of leg ``k`` is ``frac(k GOLDEN_FRACTION)``."""
 N_MEMORY: Final = len(MEMORY)
 
 LOG_FIELDS: Final = ("netto_mps", "circling", "ekf_strength_mps", "ekf_radius_m", "ekf_x_m", "ekf_y_m")
@@ -147,16 +157,27 @@ class EkfThermalConfig:
     trigger_tau_s: float = 0.02 / 0.03
     radial_gain: float = 1.0
     course_gain_per_s: float = 0.5
+    thermal_stall_margin_deg: float | None = None
+    alpha_rate_dps: float = 1.0
+    cruise: str = "straight"
+    climb_exit_mps: float = 0.0
 
     def __post_init__(self) -> None:
         check_finite("vspeed_mps", self.vspeed_mps)
         check_finite("mccready_mps", self.mccready_mps)
+        exit_ok = isinstance(self.climb_exit_mps, int | float) and not math.isnan(self.climb_exit_mps)
+        if not exit_ok or self.climb_exit_mps == math.inf:  # -inf: no climb exit
+            raise ParameterError(f"climb_exit_mps: must be a number or -inf, got {self.climb_exit_mps!r}")
         for name in (
             "q1_mps", "q2_m", "r_mps", "initial_strength_var", "initial_radius_var", "initial_position_var",
             "initial_radius_m", "radius_floor_m", "bank_rate_dps", "ekf_period_s", "trigger_tau_s",
-            "radial_gain", "course_gain_per_s",
+            "radial_gain", "course_gain_per_s", "alpha_rate_dps",
         ):  # fmt: skip
             check_positive(name, getattr(self, name))
+        if self.cruise not in CRUISES:
+            raise ParameterError(f"cruise: expected one of {', '.join(CRUISES)}, got {self.cruise!r}")
+        if self.thermal_stall_margin_deg is not None:
+            check_positive("thermal_stall_margin_deg", self.thermal_stall_margin_deg)
         for name in ("distance_ahead_m", "min_thermal_s", "min_cruise_s"):
             if not check_finite(name, getattr(self, name)) >= 0.0:
                 raise ParameterError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
@@ -171,9 +192,17 @@ class EkfThermalConfig:
                 f"got {self.thermal_bank_deg!r}"
             )
 
-    def parameters(self, control_dt_s: float, polar: PolarCoefficients) -> np.ndarray:
-        """The parameter array ``ekf_thermal_act`` takes (``PARAMETERS``)."""
+    def parameters(
+        self, control_dt_s: float, polar: PolarCoefficients, alpha_max_rad: float = math.nan
+    ) -> np.ndarray:
+        """The parameter array ``ekf_thermal_act`` takes (``PARAMETERS``); ``alpha_max_rad``, the
+        airframe's stall limit, is needed only with ``thermal_stall_margin_deg``."""
         dt = check_positive("control_dt_s", control_dt_s)
+        thermal_alpha = math.nan
+        if self.thermal_stall_margin_deg is not None:
+            thermal_alpha = (
+                check_finite("alpha_max_rad", alpha_max_rad) - self.thermal_stall_margin_deg * RAD_PER_DEG
+            )
         steps = max(1, round(self.ekf_period_s / dt))
         values = {
             "control_dt_s": dt,
@@ -203,6 +232,10 @@ class EkfThermalConfig:
             "bank_max_rad": self.bank_max_deg * RAD_PER_DEG,
             "mccready_mps": self.mccready_mps,
             "height_margin_m": self.height_margin_m,
+            "thermal_alpha_rad": thermal_alpha,
+            "max_alpha_step_rad": self.alpha_rate_dps * RAD_PER_DEG * dt,
+            "search": float(self.cruise == "search"),
+            "climb_exit_mps": self.climb_exit_mps,
         }
         return np.array([values[name] for name in PARAMETERS], dtype=np.float64)
 
@@ -215,7 +248,11 @@ class EkfThermal(NoTheta):
     ) -> None:
         self.config = config
         self._alpha_policy = alpha_policy
-        self.parameters = config.parameters(control_dt_s, PolarCoefficients.of(airframe))
+        self.parameters = config.parameters(
+            control_dt_s,
+            PolarCoefficients.of(airframe),
+            PolarCoefficients.airframe_of(airframe).alpha_max_rad,
+        )
         """``PARAMETERS``, as the compiled engine takes them too."""
         self.memory = np.zeros(N_MEMORY)
         self._alpha_cmd = math.nan
@@ -230,12 +267,13 @@ class EkfThermal(NoTheta):
         return self.act(state)
 
     def act(self, state: AircraftState) -> Command:
-        mu = ekf_thermal_act(
+        policy = self._alpha_policy
+        mu, alpha_0 = ekf_thermal_act(
             self.memory, self.parameters, state.t_s, state.x_m, state.y_m, state.z_m, state.chi_rad,
             state.airspeed_mps, state.mu_rad, state.energy_rate_mps, state.zdot_mps, state.wind_north_mps,
-            state.wind_east_mps,
+            state.wind_east_mps, policy.alpha_0_rad,
         )  # fmt: skip
-        self._alpha_cmd = self._alpha_policy.alpha_rad(state)
+        self._alpha_cmd = alpha_command_at(policy.mode, alpha_0, policy.k_q_s, policy.authority_rad, state)
         return Command(alpha_rad=self._alpha_cmd, beta_rad=0.0, mu_rad=mu)
 
     def pause(self) -> None:
@@ -374,10 +412,12 @@ def loiter_radius_m(airspeed_mps: float, bank_rad: float) -> float:
 def ekf_thermal_act(
     m: np.ndarray, prm: np.ndarray, t_s: float, x_m: float, y_m: float, z_m: float, chi_rad: float,
     airspeed_mps: float, mu_rad: float, energy_rate_mps: float, zdot_mps: float, wind_north_mps: float,
-    wind_east_mps: float,
-) -> float:  # fmt: skip
+    wind_east_mps: float, alpha_glide_rad: float,
+) -> tuple[float, float]:  # fmt: skip
     """One control period of ``ekf_thermal`` (module docstring) on its memory ``m`` (``MEMORY``) with
-    parameters ``prm`` (``PARAMETERS``): returns the bank command."""
+    parameters ``prm`` (``PARAMETERS``): returns the bank command and the alpha the alpha policy is to
+    hold: ``alpha_glide_rad`` (the policy's own), or in the circle the thermalling alpha when one is set
+    (``thermal_alpha_rad`` not NaN), moved at most ``max_alpha_step_rad`` a period."""
     K, CD0, CdL, CLmin, k = prm[E_K], prm[E_CD0], prm[E_CDL], prm[E_CLMIN], prm[E_KIND]
     netto = netto_mps(energy_rate_mps, airspeed_mps, mu_rad, K, CD0, CdL, CLmin, k)
     m[M_NETTO] = netto
@@ -387,6 +427,12 @@ def ekf_thermal_act(
         m[M_T_START] = t_s
         m[M_TRIGGER] = netto
         m[M_MU_CMD] = mu_rad
+        m[M_ALPHA_0] = alpha_glide_rad
+        if prm[E_SEARCH] != 0.0:  # a new search leg, offset from the course now (the centre's bearing)
+            u = m[M_LEG] * GOLDEN_FRACTION
+            m[M_COURSE] = wrap_angle_rad(chi_rad + math.asin(u - math.floor(u)))
+            m[M_LEG] += 1.0
+            m[M_STEERING] = 1.0
     else:
         m[M_TRIGGER] += prm[E_TRIGGER_GAIN] * (netto - m[M_TRIGGER])
     bank = prm[E_BANK]
@@ -410,6 +456,11 @@ def ekf_thermal_act(
             m[M_CY] = X[3]
             m[M_COUNTDOWN] = 0.0
             m[M_THERMALABILITY] = X[0] * math.exp(-((radius / X[1]) ** 2)) - expected_sink
+            m[M_STEERING] = 0.0
+        elif m[M_STEERING] != 0.0:  # hold the search leg's course, banking at most the thermalling bank
+            rate = prm[E_COURSE_GAIN] * wrap_angle_rad(m[M_COURSE] - chi_rad)
+            target = math.atan(airspeed_mps * rate / G_MPS2)
+            target = bank if target > bank else -bank if target < -bank else target
     if m[M_MODE] == THERMAL:
         dt = prm[E_DT]
         tau = 3.0 * radius / airspeed_mps  # ArduPilot's 1 / (3 tau_circle) Hz low-pass, as a time constant
@@ -429,7 +480,7 @@ def ekf_thermal_act(
         if t_s - m[M_T_START] >= prm[E_MIN_THERMAL] and (
             m[M_THERMALABILITY] < prm[E_MCCREADY]
             or z_m < m[M_Z_START] - prm[E_HEIGHT_MARGIN]
-            or m[M_CLIMB] < 0.0
+            or m[M_CLIMB] < prm[E_CLIMB_EXIT]
         ):
             m[M_MODE] = CRUISE
             m[M_T_START] = t_s
@@ -439,4 +490,8 @@ def ekf_thermal_act(
                 prm[E_COURSE_GAIN], prm[E_BANK_MAX],
             )  # fmt: skip
     m[M_MU_CMD] = toward(m[M_MU_CMD], target, prm[E_MAX_STEP])
-    return m[M_MU_CMD]
+    alpha = alpha_glide_rad
+    if m[M_MODE] == THERMAL and not math.isnan(prm[E_THERMAL_ALPHA]):
+        alpha = prm[E_THERMAL_ALPHA]
+    m[M_ALPHA_0] = toward(m[M_ALPHA_0], alpha, prm[E_ALPHA_STEP])
+    return m[M_MU_CMD], m[M_ALPHA_0]

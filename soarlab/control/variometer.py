@@ -48,6 +48,18 @@ class PolarCoefficients:
     @classmethod
     def of(cls, airframe: Any, rho_kgpm3: float = RHO_SEA_LEVEL_KGPM3) -> PolarCoefficients:
         """The polar of a Beeler airframe, or of the Beeler airframe a JSBSim twin copies (``twin_of``)."""
+        airframe = cls.airframe_of(airframe)
+        return cls(
+            K_m2ps2=2.0 * airframe.mass_kg * G_MPS2 / (rho_kgpm3 * airframe.wing_area_m2),
+            CD0=airframe.CD0,
+            CdL=airframe.CdL,
+            CLmin=airframe.CLmin,
+            induced_k=airframe.induced_k,
+        )
+
+    @staticmethod
+    def airframe_of(airframe: Any) -> Any:
+        """The Beeler airframe itself, or the one a JSBSim twin copies (``twin_of``)."""
         from soarlab.aircraft.airframes import BeelerAirframe, get_airframe
 
         twin_of = getattr(airframe, "twin_of", None)
@@ -58,13 +70,7 @@ class PolarCoefficients:
                 f"airframe: the netto variometer needs a Beeler polar (a BeelerAirframe or a JSBSim twin of "
                 f"one), got {getattr(airframe, 'name', airframe)!r}"
             )
-        return cls(
-            K_m2ps2=2.0 * airframe.mass_kg * G_MPS2 / (rho_kgpm3 * airframe.wing_area_m2),
-            CD0=airframe.CD0,
-            CdL=airframe.CdL,
-            CLmin=airframe.CLmin,
-            induced_k=airframe.induced_k,
-        )
+        return airframe
 
     def as_tuple(self) -> tuple[float, float, float, float, float]:
         return self.K_m2ps2, self.CD0, self.CdL, self.CLmin, self.induced_k

@@ -719,11 +719,10 @@ def _oracle_table(lanes: np.ndarray, gen: np.ndarray, t: float, table: np.ndarra
 def _thermalling_act(p, s, F, lanes, gen) -> None:
     """``EkfThermal.act`` or ``Oracle.act`` (``F``, the learner's scratch, holds the oracle's table)."""
     if p.controller == EKF_THERMAL:
-        s.mu_cmd_rad = ekf_thermal_act(
+        s.mu_cmd_rad, alpha_0 = ekf_thermal_act(
             s.ekf_memory, p.ekf_params, s.t_s, s.x_m, s.y_m, s.z_m, s.chi_rad, s.airspeed_mps, s.mu_rad,
-            s.energy_rate_mps, s.zdot_mps, s.wind_north_mps, s.wind_east_mps,
+            s.energy_rate_mps, s.zdot_mps, s.wind_north_mps, s.wind_east_mps, p.alpha_0_rad,
         )  # fmt: skip
-        s.alpha_cmd_rad = _alpha(p, s)
     else:
         m = s.oracle_memory
         plan = oracle_due(m)
@@ -732,11 +731,11 @@ def _thermalling_act(p, s, F, lanes, gen) -> None:
             m, p.oracle_params, F, n, plan, s.t_s, s.x_m, s.y_m, s.z_m, s.chi_rad, s.airspeed_mps, s.mu_rad,
             p.alpha_0_rad,
         )  # fmt: skip
-        s.alpha_cmd_rad = alpha_command(
-            p.alpha_mode, alpha_0, p.alpha_k_q_s, p.alpha_authority_rad, s.gammadot_radps, s.alpha_air_rad,
-            s.alpha_rad, s.V_mps, s.gamma_rad, s.chi_rad, s.mu_rad, s.wind_north_mps, s.wind_east_mps,
-            s.wind_up_mps,
-        )  # fmt: skip
+    s.alpha_cmd_rad = alpha_command(
+        p.alpha_mode, alpha_0, p.alpha_k_q_s, p.alpha_authority_rad, s.gammadot_radps, s.alpha_air_rad,
+        s.alpha_rad, s.V_mps, s.gamma_rad, s.chi_rad, s.mu_rad, s.wind_north_mps, s.wind_east_mps,
+        s.wind_up_mps,
+    )  # fmt: skip
     s.beta_cmd_rad = 0.0
     s.cmd_alpha_rad = s.alpha_cmd_rad
     s.cmd_beta_rad = 0.0
