@@ -11,7 +11,11 @@ from soarlab.aircraft.airframes import BeelerAirframe
 from soarlab.control.alpha import ConstantAlpha
 from soarlab.control.ekf_thermal import (
     CRUISE,
+    GOLDEN_FRACTION,
+    M_ALPHA_0,
+    M_COURSE,
     M_MODE,
+    M_RESYNC,
     M_X,
     PARAMETERS,
     THERMAL,
@@ -147,8 +151,73 @@ def test_the_parameters_carry_ardupilots_noise_as_variances_and_the_rates_per_pe
 
 @pytest.mark.parametrize(
     ("key", "value"),
-    [("r_mps", 0.0), ("thermal_bank_deg", 85.0), ("min_cruise_s", -1.0), ("height_margin_m", -1.0)],
-)
+    [
+        ("r_mps", 0.0), ("thermal_bank_deg", 85.0), ("min_cruise_s", -1.0), ("height_margin_m", -1.0),
+        ("thermal_stall_margin_deg", 0.0), ("alpha_rate_dps", -1.0), ("cruise", "spiral"),
+        ("climb_exit_mps", math.inf), ("climb_exit_mps", "-inf"),
+    ],
+)  # fmt: skip
 def test_a_bad_parameter_is_named(key, value):
     with pytest.raises(ParameterError, match=key):
         EkfThermalConfig(**{key: value})
+
+
+def _enter(controller: EkfThermal, V: float = 15.94, netto: float = 2.0) -> float:
+    """Cruise in rising air until the controller enters; the entry time."""
+    rate = netto - polar_sink_mps(V, 0.0, *PolarCoefficients.of(AIRFRAME).as_tuple())
+    controller.reset(make_state(V_mps=V, energy_rate_mps=rate))
+    for k in range(1, 2001):
+        t = 0.01 * k
+        controller.act(make_state(t, x_m=V * t, V_mps=V, energy_rate_mps=rate))
+        if controller.memory[M_MODE] == THERMAL:
+            return t
+    raise AssertionError("never entered")
+
+
+def test_by_default_the_circle_holds_the_alpha_policys_alpha():
+    controller = _controller()
+    _enter(controller)
+    command = controller.act(make_state(10.5, V_mps=15.94, energy_rate_mps=1.0))
+    assert command.alpha_rad == 0.07  # ConstantAlpha(0.07): ArduPilot's SOAR_THML_ARSPD = 0
+
+
+def test_a_thermalling_alpha_is_reached_at_the_alpha_rate_in_the_circle_and_left_in_cruise():
+    # 3 deg below the stall limit, reached from 0.07 rad at 1 deg/s (0.01 deg per 10 ms period).
+    controller = _controller(thermal_stall_margin_deg=3.0, alpha_rate_dps=1.0)
+    target = AIRFRAME.alpha_max_rad - 3.0 * RAD_PER_DEG
+    entered = _enter(controller)
+    assert controller.memory[M_ALPHA_0] == pytest.approx(0.07 + 0.01 * RAD_PER_DEG, abs=1e-12)
+    steps = math.ceil((target - 0.07) / (0.01 * RAD_PER_DEG)) + 5
+    for k in range(1, steps + 1):
+        command = controller.act(make_state(entered + 0.01 * k, V_mps=15.94, energy_rate_mps=1.0))
+    assert controller.memory[M_MODE] == THERMAL
+    assert command.alpha_rad == pytest.approx(target, abs=1e-12)
+    controller.pause()  # the guard flies: back in cruise the policy's alpha again
+    command = controller.act(make_state(entered + 0.01 * (steps + 1), V_mps=15.94))
+    assert controller.memory[M_MODE] == CRUISE and command.alpha_rad == 0.07
+
+
+def test_search_legs_turn_off_the_course_at_each_hand_back_by_the_golden_sequence():
+    # Leg k's course is the course at the hand-back plus asin(frac(k (sqrt 5 - 1) / 2)): the chord from
+    # the arena's edge towards its centre is turned to pass frac(...) radii from the centre, so the legs'
+    # distances from the centre spread evenly over [0, 1) radii, as lines that cover a disc evenly do.
+    controller = _controller(cruise="search")
+    controller.reset(make_state(V_mps=15.94, chi_rad=0.2))
+    assert controller.memory[M_COURSE] == pytest.approx(0.2)  # leg 0: the start, no offset
+    for k in (1, 2, 3):
+        controller.pause()
+        controller.act(make_state(float(k), V_mps=15.94, chi_rad=0.2))
+        offset = math.asin((k * GOLDEN_FRACTION) % 1.0)
+        assert controller.memory[M_COURSE] == pytest.approx(0.2 + offset, abs=1e-12)
+    assert math.asin(GOLDEN_FRACTION) == pytest.approx(38.17 * RAD_PER_DEG, abs=1e-4)
+    # It banks right towards the course, at most the thermalling bank (30 deg), and the bank then
+    # moves at the roll rate: here the course error is asin(frac(3 phi)) = 58.6 deg.
+    assert controller.memory[M_RESYNC] == 0.0
+    mu = 0.0
+    for k in range(1, 400):
+        mu = controller.act(make_state(3.0 + 0.01 * k, V_mps=15.94, chi_rad=0.2)).mu_rad
+    assert mu == pytest.approx(30.0 * RAD_PER_DEG)
+    straight = _controller()
+    straight.reset(make_state(V_mps=15.94, chi_rad=0.2))
+    straight.pause()
+    assert straight.act(make_state(1.0, V_mps=15.94, chi_rad=0.2)).mu_rad == 0.0

@@ -22,6 +22,12 @@ CASES = {
     # over, hands back, and on the way back it finds the thermal.
     "ekf_thermal": ("controller={type: ekf_thermal}", "duration_s=90"),
     "oracle": ("controller={type: oracle}", "duration_s=30"),
+    # Two options that are not ArduPilot's: the circle at a thermalling alpha (which the engine hands
+    # to the alpha policy, as the oracle's), and a lower climb exit.
+    "ekf_thermal_options": (
+        "controller={type: ekf_thermal, params: {thermal_stall_margin_deg: 4, climb_exit_mps: -0.5}}",
+        "duration_s=90",
+    ),
 }
 
 
