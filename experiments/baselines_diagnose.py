@@ -15,7 +15,10 @@ never the reported one, when choosing anything from this) it flies the controlle
   controller does, never exceeded the expected thermalling sink plus ``vspeed_mps``);
 - **circles** in thermal mode (the turned course over 2 pi) and the height they gained;
 - **exits**, by cause: ``guard``, ``faded`` (the logged estimate's thermalability ``W exp(-(r/R)^2) -
-  sink`` below ``mccready_mps``), else ``climb`` (the smoothed climb went negative);
+  sink`` below ``mccready_mps``), else ``climb`` (the smoothed climb went negative). Approximate: both
+  are recomputed from the 20 Hz log, so an exit right on a threshold can be labelled either way (switch
+  one exit off to know); ``exits_decaying``: exits where the nearest thermal's life coefficient is
+  below ``DECAYING_C`` (it is dying);
 - the **closest approach** to each thermal's centre (from the thermals log) and the fraction of the
   thermals alive during the flight that the glider came within ``NEAR_M`` of.
 
@@ -48,6 +51,7 @@ SMOOTH_S = 1.0
 MERGE_S = 3.0
 ENTRY_LAG_S = 3.0
 NEAR_M = 40.0
+DECAYING_C = 0.5
 
 
 def segments(mask: np.ndarray, t: np.ndarray) -> list[tuple[int, int]]:
@@ -138,6 +142,14 @@ def diagnose(traj: pd.DataFrame, thermals: pd.DataFrame, prm: np.ndarray | None)
             able = W * math.exp(-((r / R) ** 2)) - sink[k - 1]
             exits["faded" if able < prm[ekf.E_MCCREADY] else "climb"] += 1
     row |= {f"exit_{k}": v for k, v in exits.items()}
+    # Exits from a decaying thermal: the nearest thermal's life coefficient below DECAYING_C.
+    decaying = 0
+    for k in ends:
+        now = thermals[np.isclose(thermals.t_s, round(t[k]))]
+        if not now.empty:
+            d = np.hypot(now.x_m - traj["x_m"].iloc[k], now.y_m - traj["y_m"].iloc[k])
+            decaying += bool(now.c.to_numpy()[np.argmin(d.to_numpy())] < DECAYING_C)
+    row["exits_decaying"] = decaying
     # Closest approach to each thermal alive during the flight.
     near, alive = 0, 0
     for _, th in thermals.groupby("thermal_id") if "thermal_id" in thermals else []:
