@@ -60,6 +60,23 @@ constants), and where this differs:
 - Roll rate: the bank command moves at most ``bank_rate_dps = 20`` deg/s (ArduPilot's roll limits
   are the airframe's tuning, not a soaring parameter).
 
+Three options are not ArduPilot's and are off by default (the defaults fly ArduPilot's configuration
+above, bit for bit as before they existed):
+
+- ``thermal_stall_margin_deg`` (default None: the policy's alpha): in the circle, hold the alpha this
+  far below the airframe's stall limit, moved at most ``alpha_rate_dps`` (1 deg/s, the oracle's rate);
+  back to the policy's alpha in cruise. The counterpart of setting ArduPilot's ``SOAR_THML_ARSPD``
+  to a thermalling airspeed: at best glide the 30 deg circle is about 52 m across the thermal, where
+  these thermals barely lift (docs/baselines.md).
+- ``cruise = "search"`` (default ``"straight"``): after each start or hand-back of the arena guard
+  (which hands back heading for the arena's centre), hold a course turned right by
+  ``asin(frac(k GOLDEN_FRACTION))`` on leg ``k``, banking at most the thermalling bank: a leg from the
+  edge towards the centre so turned passes ``frac(...)`` radii from the centre, and these distances
+  spread evenly over [0, 1), as the distances of lines that cover a disc evenly do. Straight legs all
+  pass through the centre.
+- ``climb_exit_mps`` (default 0, ArduPilot's): the smoothed climb below which it leaves; ``-inf``
+  switches that exit off.
+
 Altitude limits (``SOAR_ALT_MAX``/``MIN``/``CUTOFF``) and the motor have no counterpart here (gliders
 without motors, no altitude ceiling but the thermal's own). When the arena guard flies (``pause``), the
 controller restarts in cruise on its return.
