@@ -63,10 +63,10 @@ def test_a_thermalling_baseline_flies_the_same_run_directory_on_both_engines(lab
             assert traj["guard_active"].iloc[-1] == 0.0  # and handed back
 
 
-def _medians(lab, name: str, controller: str, n: int) -> tuple[float, float]:
+def _medians(lab, name: str, controller: str, n: int, backend: str = "pointmass") -> tuple[float, float]:
     """Median altitude change and flight time of roll-outs 0..n-1 of a scenario flown by a controller,
     on the fast engine (fresh roll-out seeds: the scenario's own, never used to choose a parameter)."""
-    base = lab.scenario(name, f"controller.type={controller}", "controller.params={}")
+    base = lab.scenario(name, f"controller.type={controller}", "controller.params={}", backend=backend)
     results = fast.fly([rollout_scenario(base, i) for i in range(n)], keep_trajectory=True)
     dz = [r.trajectory["z_m"].iloc[-1] - r.trajectory["z_m"].iloc[0] for r in results]
     return float(np.median(dz)), float(np.median([r.t_end_s for r in results]))
@@ -77,6 +77,8 @@ def test_ekf_thermal_climbs_in_the_young_thermal_and_the_oracle_soars_the_long_f
     # long-flight median gains height and flies the whole 1200 s.
     dz, _ = _medians(lab, "learner_young_thermal", "ekf_thermal", 20)
     assert dz > 0.0
+    dz, _ = _medians(lab, "learner_young_thermal", "ekf_thermal", 20, backend="jsbsim")
+    assert dz > 0.0  # on JSBSim too (11 of these 20 roll-outs gain: docs/baselines.md)
     dz, t_end = _medians(lab, "long_flight", "oracle", 8)
     assert dz > 0.0
     assert t_end == pytest.approx(1200.0)
