@@ -73,6 +73,13 @@ from soarlab.control.alpha import AlphaPolicy
 from soarlab.control.cue_sarsa import bank_toward
 from soarlab.control.cues import wing_tips_m
 from soarlab.control.features import ObservationScales, clip, squash
+from soarlab.control.ppo_policy import (
+    CUE_OBSERVATION_LIMIT,
+    bank_target_rad,
+    cue_observation,
+    decision_climb_mps,
+)
+from soarlab.control.ppo_policy import CUE_OBSERVATION_SCALES as CUE_OBSERVATION_SCALES
 from soarlab.control.q_learning import ACTION_STEPS, QLearningConfig, QLearningController
 from soarlab.errors import ParameterError, SoarlabError, check_positive
 from soarlab.fast import kernels as fk
@@ -359,11 +366,6 @@ CUE_DEFAULT_SCENARIO: Final = (
     Path(__file__).resolve().parents[1] / "scenarios" / "env_young_thermal_cues.yaml"
 )
 REWARDS: Final = ("energy_above_glide", "energy")
-CUE_OBSERVATION_SCALES: Final = (0.1, 0.04, 1.0, 45.0 * RAD_PER_DEG, 45.0 * RAD_PER_DEG)
-"""What each observation component is divided by: a_z (m/s^2), dw (m/s), climb (m/s), bank and bank
-target (rad): the cue learner's level widths and bank limit, so that ordinary values are of order 1."""
-CUE_OBSERVATION_LIMIT: Final = 100.0
-"""Scaled observations are clipped to +-100 (a bound for the Box; far beyond any flight's values)."""
 
 
 @njit(cache=True, error_model="numpy")
@@ -456,6 +458,9 @@ class CueSoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
       decision's, per second; 0 at the first), ``dw`` (the updraft difference between the right and
       left wing tips at the decision's end), the total-energy climb rate over the decision, the bank
       and the bank target.
+      Both are ``soarlab.control.ppo_policy``'s kernels (``bank_target_rad``, ``cue_observation``),
+      which its ``PolicyController`` calls too, so a trained policy flies the readable loop on what it
+      saw here.
     - Reward, ``reward="energy_above_glide"`` (default): the climb rate ``(E' - E) / T`` plus the
       airframe's best-glide sink (Notter et al.: zero for a straight glide in still air, negative for a
       circle there), or ``"energy"``: the climb rate alone.
@@ -513,7 +518,6 @@ class CueSoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
         self.observation_space = spaces.Box(
             low=-CUE_OBSERVATION_LIMIT, high=CUE_OBSERVATION_LIMIT, shape=(5,), dtype=np.float64
         )
-        self._scales = np.array(CUE_OBSERVATION_SCALES)
         self._seeded = False
         self._batch: Any = None
         self._over = "call reset() before step()"
@@ -547,7 +551,7 @@ class CueSoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
         self._mean_prev = math.nan
         self._target_rad = 0.0
         self._over = ""
-        obs = self._observation(0.0, math.nan, 0.0, float(s["mu_rad"]))
+        obs = self._observation(math.nan, math.nan, math.nan, 0.0, float(s["mu_rad"]))
         info = self._cue_info(0.0)
         info["seed"] = episode_seed
         return obs, info
@@ -562,7 +566,7 @@ class CueSoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
             raise EpisodeOverError(f"CueSoaringEnv.step: {self._over}")
         st = self._batch.st
         E_before, t_before = float(st[0]["energy_height_m"]), float(st[0]["t_s"])
-        self._target_rad = (int(action) - self._half) * self._step_rad
+        self._target_rad = bank_target_rad(int(action), self._half, self._step_rad)
         self._feed_noise()
         mean_up, dw, _ = _env_advance(
             *self._arrays, self.decision_steps, self._target_rad, self._max_step_rad
@@ -572,15 +576,14 @@ class CueSoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
             raise SoarlabError(f"cue environment: {ERRORS[int(s['error'])]}")
         status = STATUS_BY_CODE[int(s["status"])]
         t = float(s["t_s"])
-        climb = (float(s["energy_height_m"]) - E_before) / (t - t_before) if t > t_before else 0.0
-        az = 0.0 if math.isnan(self._mean_prev) else (mean_up - self._mean_prev) / self.decision_dt_s
+        climb = decision_climb_mps(E_before, float(s["energy_height_m"]), t_before, t)
+        obs = self._observation(mean_up, self._mean_prev, dw, climb, float(s["mu_rad"]))
         self._mean_prev = mean_up
         terminated = status is not FlightStatus.FLYING
         truncated = not terminated and int(s["step"]) >= int(self._batch.params[0]["n_steps"])
         if terminated or truncated:
             self._over = f"the episode ended ({status.value} at t = {t:.6g} s); call reset()"
         reward = climb + self._sink_mps if self._reward == "energy_above_glide" else climb
-        obs = self._observation(az, dw, climb, float(s["mu_rad"]))
         return obs, float(reward), terminated, truncated, self._cue_info(climb)
 
     def _feed_noise(self) -> None:
@@ -589,9 +592,12 @@ class CueSoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
             batch.noise_k0[0] = max(math.floor(float(s["t_s"]) * float(p["inv_noise_dt"])) - 2, 0)
             self._rollout.noise_rows(int(batch.noise_k0[0]), batch.noise[0])
 
-    def _observation(self, az: float, dw: float, climb: float, mu: float) -> np.ndarray:
-        values = np.array([az, 0.0 if math.isnan(dw) else dw, climb, mu, self._target_rad])
-        return np.clip(values / self._scales, -CUE_OBSERVATION_LIMIT, CUE_OBSERVATION_LIMIT)
+    def _observation(
+        self, mean_up: float, mean_prev: float, dw: float, climb: float, mu: float
+    ) -> np.ndarray:
+        return np.array(
+            cue_observation(mean_up, mean_prev, self.decision_dt_s, dw, climb, mu, self._target_rad)
+        )
 
     def _cue_info(self, climb: float) -> dict[str, Any]:
         s = self._batch.st[0]

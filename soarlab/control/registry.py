@@ -16,6 +16,10 @@ given) and samples its wing-tip cue in the wind field bound by ``bind_air`` (``s
 (their polar); ``oracle`` also reads the thermal field, given as ``field`` (or bound later with
 ``Oracle.bind_field``).
 
+``ppo_policy`` (``PolicyConfig``'s fields: ``model_path`` of a stable-baselines3 PPO ``.zip``) flies a
+trained policy on the cue environment's observation (``soarlab.control.ppo_policy``; the optional ``rl``
+extra); it samples the wing-tip cue in ``field``.
+
 ``qlearning`` needs ``rng``, its exploration Generator (``seeding.generator(seed, "exploration")``);
 a warm start is ``controller.load_theta(path)``.
 """
@@ -217,11 +221,24 @@ def _build_oracle(params: dict[str, Any], *, alpha_policy, rng, control_dt_s, ai
     )
 
 
+def _build_ppo_policy(
+    params: dict[str, Any], *, alpha_policy, rng, control_dt_s, airframe, field
+) -> Controller:
+    from soarlab.control import ppo_policy
+
+    _reject_unknown(params, tuple(f.name for f in dataclasses.fields(ppo_policy.PolicyConfig)))
+    return ppo_policy.build(
+        params, alpha_policy=alpha_policy, control_dt_s=control_dt_s, airframe=airframe, field=field
+    )
+
+
 CONTROLLERS["ekf_thermal"] = _build_ekf_thermal
 CONTROLLERS["oracle"] = _build_oracle
+CONTROLLERS["ppo_policy"] = _build_ppo_policy
 _EXTRA_INPUTS: dict[str, Callable[..., dict[str, Any]]] = {
     "ekf_thermal": lambda *, airframe, field, sensor_rng: {"airframe": airframe},
     "oracle": lambda *, airframe, field, sensor_rng: {"airframe": airframe, "field": field},
+    "ppo_policy": lambda *, airframe, field, sensor_rng: {"airframe": airframe, "field": field},
     "cue_sarsa": lambda *, airframe, field, sensor_rng: {
         "airframe": airframe,
         "field": field,
