@@ -107,9 +107,7 @@ def test_the_controller_flies_the_jsbsim_twin_deciding_once_a_second():
     target its previous action chose; holding +45 deg from a 25 deg start the twin banks right."""
     from soarlab.scenario.load import load_scenario
 
-    scenario = load_scenario(
-        "scenarios/learner_young_thermal_cues.yaml", ["duration_s=6"], backend="jsbsim"
-    )
+    scenario = load_scenario("scenarios/learner_young_thermal_cues.yaml", ["duration_s=6"], backend="jsbsim")
     policy = ScriptedPolicy((6,))
     fly_readable(scenario, policy)
     seen = np.array(policy.seen)
