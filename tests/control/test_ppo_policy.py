@@ -141,3 +141,22 @@ def test_the_registry_refuses_bad_parameters_and_names_the_missing_extra(tmp_pat
     monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # as without the rl extra
     with pytest.raises(SoarlabError, match=r'pip install -e "\.\[rl\]"'):
         build_controller("ppo_policy", {"model_path": str(model)}, **common)
+
+
+def test_the_training_command_without_the_extra_names_it_and_shows_no_traceback(tmp_path):
+    """``experiments/ppo_train.py`` run as if stable-baselines3 were not installed: exit status 2, one
+    line naming the rl extra's install command, no traceback, no model written."""
+    import subprocess
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "experiments" / "ppo_train.py"
+    code = (
+        "import runpy, sys; sys.modules['stable_baselines3'] = None; "
+        f"sys.argv = ['ppo_train.py', '--out', {str(tmp_path / 'm.zip')!r}, '--timesteps', '10']; "
+        f"runpy.run_path({str(script)!r}, run_name='__main__')"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.startswith("error: PPO training needs stable-baselines3 and torch")
+    assert 'pip install -e ".[rl]"' in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "m.zip").exists()

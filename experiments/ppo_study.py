@@ -1,0 +1,157 @@
+"""Judge a trained PPO policy (``ppo_policy``) by the learner study's criteria, as the cue learner is judged.
+
+    python experiments/ppo_study.py evaluate --model docs/results/ppo/model.zip --seeds eval \
+        --out docs/results/ppo/eval_pointmass.csv --baselines docs/results/cues/eval_pointmass.csv
+    python experiments/ppo_study.py evaluate --model docs/results/ppo/model.zip --seeds eval \
+        --backend jsbsim --set 'aircraft.options={roll_gradient: true}' \
+        --variant ppo --variant baseline_straight --variant baseline_climb_rule \
+        --out docs/results/ppo/eval_jsbsim.csv
+    python experiments/ppo_study.py long --model docs/results/ppo/model.zip \
+        --out docs/results/ppo/long_flight_pointmass.csv
+
+The roll-outs are ``experiments/cues_study.py``'s: per condition the cue learner's scenario
+(``CUE_FILES``) with the controller replaced by ``ppo_policy`` (the model's path as its one parameter),
+roll-out ``i`` of the seed set (``--seeds eval``: the scenarios' own seeds, the ones the learner study
+reports; ``dev``: the development batch seed), at the scenario's own timing (1 ms on the point mass),
+through the readable loop (``soarlab.sim``) on either backend. The policy decides once a second on the
+observation ``CueSoaringEnv`` gives (``soarlab.control.ppo_policy``), deterministically (the most
+probable action). ``--variant`` adds the baselines flown from the same starts (``cues_study.scenario_for``).
+
+``evaluate`` writes one row per roll-out in the format of ``docs/results/cues/eval_*.csv``
+(``soarlab.study.conditions.condition_metrics``), rewritten after every roll-out so that a long run
+leaves what it flew, and prints the five criteria (``soarlab.study.criteria.evaluate``) over its rows
+plus any ``--baselines`` file's baseline rows (the same roll-outs flown by ``cues_study.py``), written
+to ``<out>.criteria.csv``. ``long`` flies ``scenarios/long_flight_cues.yaml``'s 20 roll-outs (its own
+seeds) with the policy, and ``--variant baseline_climb_rule`` adds ``climb_rule`` from the same starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from cues_study import CUE_FILES, fly_many, scenario_for, seeded
+
+from soarlab.errors import SoarlabError
+from soarlab.scenario.load import load_scenario
+from soarlab.scenario.rollouts import rollout_scenario
+from soarlab.study.conditions import CONDITIONS, condition_metrics, death_time_s
+from soarlab.study.criteria import evaluate as criteria
+
+VARIANTS = {"ppo": "ppo_policy", "baseline_climb_rule": "climb_rule", "baseline_straight": "straight"}
+
+
+def policy_overrides(model: str) -> list[str]:
+    """The controller section that flies the model (the scenario keeps its alpha policy)."""
+    return ["controller.type=ppo_policy", f"controller.params={{model_path: '{model}'}}"]
+
+
+def scenarios_of(variant: str, condition: str, args) -> list:
+    if variant == "ppo":
+        base = load_scenario(
+            CUE_FILES[condition], [*args.set, *policy_overrides(args.model)], backend=args.backend
+        )
+        return [rollout_scenario(seeded(base, args.seeds), i) for i in range(args.n)]
+    return [
+        scenario_for(condition, VARIANTS[variant], args.seeds, i, "native", args.set, args.backend)
+        for i in range(args.n)
+    ]
+
+
+def fly_rows(variant: str, condition: str, scenarios, rows: list, out: Path, *, death: bool = True) -> None:
+    """Fly each scenario through the readable loop, appending its row and rewriting ``out``."""
+    for index, s in enumerate(scenarios):
+        [(traj, _, error)] = fly_many([s], "reference")
+        m = {} if traj is None else condition_metrics(traj, t_death_s=death_time_s(s) if death else np.nan)
+        rows.append({"variant": variant, "condition": condition, "rollout": index, "error": error, **m})
+        print(
+            f"{variant} {condition} {index:2d}: dz {m.get('altitude_change_m', np.nan):+7.1f} m  "
+            f"|mu| {m.get('mean_abs_mu_deg', np.nan):5.1f} deg  {error}",
+            flush=True,
+        )
+        pd.DataFrame(rows).to_csv(out, index=False)
+    done = [
+        r.get("altitude_change_m", np.nan)
+        for r in rows
+        if (r["variant"], r["condition"]) == (variant, condition)
+    ]
+    print(variant, condition, f"median dz {np.nanmedian(done):+.1f} m", flush=True)
+
+
+def evaluate(args) -> None:
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rows: list = []
+    for condition in args.condition or list(CONDITIONS):
+        for variant in args.variant or ["ppo"]:
+            if variant == "baseline_straight" and condition != "still_air":
+                continue
+            fly_rows(variant, condition, scenarios_of(variant, condition, args), rows, out)
+    frame = pd.DataFrame(rows)
+    report_criteria(frame, args.baselines, out)
+
+
+def report_criteria(frame: pd.DataFrame, baselines: list[str], out: Path) -> None:
+    """The criteria over ``frame`` plus the baseline rows of the ``baselines`` files."""
+    parts = [frame]
+    for path in baselines:
+        other = pd.read_csv(path)
+        parts.append(other[other["variant"].str.startswith("baseline_")])
+    table = pd.concat(parts, ignore_index=True)
+    result = criteria(table)
+    print(result.to_string())
+    result.to_csv(out.with_suffix(".criteria.csv"), index=False)
+
+
+def long_flight(args) -> None:
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rows: list = []
+    for variant in args.variant or ["ppo"]:
+        extra = policy_overrides(args.model) if variant == "ppo" else [
+            f"controller.type={VARIANTS[variant]}", "controller.params={}"]  # fmt: skip
+        base = load_scenario("scenarios/long_flight_cues.yaml", [*args.set, *extra], backend=args.backend)
+        scenarios = [rollout_scenario(base, i) for i in range(args.n)]
+        fly_rows(variant, "long_flight", scenarios, rows, out, death=False)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, handler in (("evaluate", evaluate), ("long", long_flight)):
+        p = sub.add_parser(name)
+        p.add_argument("--model", required=True, help="the PPO model (.zip) ppo_train.py wrote")
+        p.add_argument("--n", type=int, default=20)
+        p.add_argument("--out", required=True)
+        p.add_argument("--backend", default=None)
+        p.add_argument("--variant", action="append", default=[], choices=list(VARIANTS))
+        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+        p.set_defaults(handler=handler)
+        if name == "evaluate":
+            p.add_argument("--seeds", choices=("dev", "eval"), required=True)
+            p.add_argument("--condition", action="append", default=[], choices=list(CONDITIONS))
+            p.add_argument("--baselines", action="append", default=[], help="CSV with baseline rows")
+    args = parser.parse_args(argv)
+    np.seterr(all="ignore")
+    try:
+        if "ppo" in (args.variant or ["ppo"]):
+            from soarlab.control.ppo_policy import load_ppo
+
+            load_ppo(args.model, 7)  # a missing extra or a bad model file: one clear error, up front
+        args.handler(args)
+    except SoarlabError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
