@@ -21,7 +21,8 @@ probable action). ``--variant`` adds the baselines flown from the same starts (`
 (``soarlab.study.conditions.condition_metrics``), rewritten after every roll-out so that a long run
 leaves what it flew, and prints the five criteria (``soarlab.study.criteria.evaluate``) over its rows
 plus any ``--baselines`` file's baseline rows (the same roll-outs flown by ``cues_study.py``), written
-to ``<out>.criteria.csv``. ``long`` flies ``scenarios/long_flight_cues.yaml``'s 20 roll-outs (its own
+to ``<out>.criteria.csv``; ``criteria --rows A.csv --baselines B.csv --out A.csv`` recomputes that from
+files. ``long`` flies ``scenarios/long_flight_cues.yaml``'s 20 roll-outs (its own
 seeds) with the policy, and ``--variant baseline_climb_rule`` adds ``climb_rule`` from the same starts.
 """
 
@@ -109,6 +110,12 @@ def report_criteria(frame: pd.DataFrame, baselines: list[str], out: Path) -> Non
     result.to_csv(out.with_suffix(".criteria.csv"), index=False)
 
 
+def criteria_only(args) -> None:
+    """The criteria of rows already flown (``--rows``) with the baselines of ``--baselines``."""
+    frames = [pd.read_csv(path) for path in args.rows]
+    report_criteria(pd.concat(frames, ignore_index=True), args.baselines, Path(args.out))
+
+
 def long_flight(args) -> None:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -139,6 +146,11 @@ def main(argv=None) -> int:
             p.add_argument("--seeds", choices=("dev", "eval"), required=True)
             p.add_argument("--condition", action="append", default=[], choices=list(CONDITIONS))
             p.add_argument("--baselines", action="append", default=[], help="CSV with baseline rows")
+    p = sub.add_parser("criteria")
+    p.add_argument("--rows", action="append", required=True, help="CSV of flown rows")
+    p.add_argument("--baselines", action="append", default=[], help="CSV with baseline rows")
+    p.add_argument("--out", required=True, help="<out>.criteria.csv is written")
+    p.set_defaults(handler=criteria_only, variant=["none"])
     args = parser.parse_args(argv)
     np.seterr(all="ignore")
     try:
