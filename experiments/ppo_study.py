@@ -12,10 +12,13 @@
 The roll-outs are ``experiments/cues_study.py``'s: per condition the cue learner's scenario
 (``CUE_FILES``) with the controller replaced by ``ppo_policy`` (the model's path as its one parameter),
 roll-out ``i`` of the seed set (``--seeds eval``: the scenarios' own seeds, the ones the learner study
-reports; ``dev``: the development batch seed), at the scenario's own timing (1 ms on the point mass),
-through the readable loop (``soarlab.sim``) on either backend. The policy decides once a second on the
-observation ``CueSoaringEnv`` gives (``soarlab.control.ppo_policy``), deterministically (the most
-probable action). ``--variant`` adds the baselines flown from the same starts (``cues_study.scenario_for``).
+reports; ``dev``: the development batch seed), through the readable loop (``soarlab.sim``) on either
+backend. Timing: the scenario's own (1 ms on the point mass), or with ``--timing coarse``
+``cues_study.COARSE_TIMING`` (the 0.01 s RK4 step of the cue environment, the step the policy was
+trained at; ten times cheaper). The policy decides once a second on the observation ``CueSoaringEnv``
+gives (``soarlab.control.ppo_policy``), deterministically (the most probable action). ``--variant``
+adds baselines flown from the same starts (``cues_study.scenario_for``), on the compiled engine where
+it flies them (the same rows as the readable loop's).
 
 ``evaluate`` writes one row per roll-out in the format of ``docs/results/cues/eval_*.csv``
 (``soarlab.study.conditions.condition_metrics``), rewritten after every roll-out so that a long run
@@ -37,7 +40,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from cues_study import CUE_FILES, fly_many, scenario_for, seeded
+from cues_study import COARSE_TIMING, CUE_FILES, fly_many, scenario_for, seeded
 
 from soarlab.errors import SoarlabError
 from soarlab.scenario.load import load_scenario
@@ -53,14 +56,17 @@ def policy_overrides(model: str) -> list[str]:
     return ["controller.type=ppo_policy", f"controller.params={{model_path: '{model}'}}"]
 
 
+def timing_overrides(timing: str) -> list[str]:
+    return list(COARSE_TIMING) if timing == "coarse" else []
+
+
 def scenarios_of(variant: str, condition: str, args) -> list:
     if variant == "ppo":
-        base = load_scenario(
-            CUE_FILES[condition], [*args.set, *policy_overrides(args.model)], backend=args.backend
-        )
+        overrides = [*timing_overrides(args.timing), *args.set, *policy_overrides(args.model)]
+        base = load_scenario(CUE_FILES[condition], overrides, backend=args.backend)
         return [rollout_scenario(seeded(base, args.seeds), i) for i in range(args.n)]
     return [
-        scenario_for(condition, VARIANTS[variant], args.seeds, i, "native", args.set, args.backend)
+        scenario_for(condition, VARIANTS[variant], args.seeds, i, args.timing, args.set, args.backend)
         for i in range(args.n)
     ]
 
@@ -68,7 +74,8 @@ def scenarios_of(variant: str, condition: str, args) -> list:
 def fly_rows(variant: str, condition: str, scenarios, rows: list, out: Path, *, death: bool = True) -> None:
     """Fly each scenario through the readable loop, appending its row and rewriting ``out``."""
     for index, s in enumerate(scenarios):
-        [(traj, _, error)] = fly_many([s], "reference")
+        # A baseline flies on the compiled engine where it can (the same rows as the readable loop's).
+        [(traj, _, error)] = fly_many([s], "reference" if variant == "ppo" else "fast")
         m = {} if traj is None else condition_metrics(traj, t_death_s=death_time_s(s) if death else np.nan)
         rows.append({"variant": variant, "condition": condition, "rollout": index, "error": error, **m})
         print(
@@ -123,7 +130,8 @@ def long_flight(args) -> None:
     for variant in args.variant or ["ppo"]:
         extra = policy_overrides(args.model) if variant == "ppo" else [
             f"controller.type={VARIANTS[variant]}", "controller.params={}"]  # fmt: skip
-        base = load_scenario("scenarios/long_flight_cues.yaml", [*args.set, *extra], backend=args.backend)
+        overrides = [*timing_overrides(args.timing), *args.set, *extra]
+        base = load_scenario("scenarios/long_flight_cues.yaml", overrides, backend=args.backend)
         scenarios = [rollout_scenario(base, i) for i in range(args.n)]
         fly_rows(variant, "long_flight", scenarios, rows, out, death=False)
 
@@ -141,6 +149,7 @@ def main(argv=None) -> int:
         p.add_argument("--backend", default=None)
         p.add_argument("--variant", action="append", default=[], choices=list(VARIANTS))
         p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+        p.add_argument("--timing", choices=("native", "coarse"), default="native")
         p.set_defaults(handler=handler)
         if name == "evaluate":
             p.add_argument("--seeds", choices=("dev", "eval"), required=True)

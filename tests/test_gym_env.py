@@ -475,3 +475,15 @@ def test_cue_env_refuses_bad_arguments_by_name():
     env.reset(seed=0)
     with pytest.raises(ParameterError, match=re.escape("action: expected an integer in [0, 6]")):
         env.step(7)
+
+
+def test_cue_env_reset_observation_holds_the_start_bank_and_no_cues_yet():
+    """At reset no decision has been flown: a_z, dw and climb read 0 (``ppo_policy.cue_observation``
+    with no previous mean and no tip reading), the bank is the start's 25 deg (25/45 of the scale) and
+    the bank target 0; the first step's target is its action's (``bank_target_rad``)."""
+    env = cue_env()
+    obs, _ = env.reset(seed=2)
+    assert obs[[0, 1, 2, 4]].tolist() == [0.0, 0.0, 0.0, 0.0]
+    assert obs[3] == pytest.approx(25.0 / 45.0, rel=1e-12)
+    obs, *_ = env.step(1)
+    assert obs[4] == pytest.approx(-30.0 / 45.0, rel=1e-12)
