@@ -25,8 +25,9 @@ it flies them (the same rows as the readable loop's).
 leaves what it flew, and prints the five criteria (``soarlab.study.criteria.evaluate``) over its rows
 plus any ``--baselines`` file's baseline rows (the same roll-outs flown by ``cues_study.py``), written
 to ``<out>.criteria.csv``; ``criteria --rows A.csv --baselines B.csv --out A.csv`` recomputes that from
-files. ``long`` flies ``scenarios/long_flight_cues.yaml``'s 20 roll-outs (its own
-seeds) with the policy, and ``--variant baseline_climb_rule`` adds ``climb_rule`` from the same starts.
+files; ``table --rows A.csv --label L`` prints its cells as a markdown table. ``long`` flies
+``scenarios/long_flight_cues.yaml``'s 20 roll-outs (its own seeds) with the policy, and
+``--variant baseline_climb_rule`` adds ``climb_rule`` from the same starts.
 """
 
 from __future__ import annotations
@@ -123,6 +124,24 @@ def criteria_only(args) -> None:
     report_criteria(pd.concat(frames, ignore_index=True), args.baselines, Path(args.out))
 
 
+def table(args) -> None:
+    """A markdown table of the cells of ``--rows`` files (``soarlab.study.criteria.cells``), one label
+    per file (``--label``, e.g. the backend and timing)."""
+    from soarlab.study.criteria import cells
+
+    print("| backend | condition | controller | n | median dz (m) | IQR (m) | mean abs mu (deg) | sink (m/s) "
+          "| abs mu after death (deg) | guard fraction |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for path, label in zip(args.rows, args.label, strict=True):
+        for _, c in cells(pd.read_csv(path)).iterrows():
+            death = "" if np.isnan(c["mu_after_death_deg"]) else f"{c['mu_after_death_deg']:.1f}"
+            print(
+                f"| {label} | {c['condition']} | {c['variant']} | {c['n']} | {c['dz_median_m']:+.0f} | "
+                f"{c['dz_q25_m']:+.0f} .. {c['dz_q75_m']:+.0f} | {c['mu_mean_deg']:.1f} | "
+                f"{c['sink_mean_mps']:.3f} | {death} | {c['guard_fraction']:.2f} |"
+            )
+
+
 def long_flight(args) -> None:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -155,6 +174,10 @@ def main(argv=None) -> int:
             p.add_argument("--seeds", choices=("dev", "eval"), required=True)
             p.add_argument("--condition", action="append", default=[], choices=list(CONDITIONS))
             p.add_argument("--baselines", action="append", default=[], help="CSV with baseline rows")
+    p = sub.add_parser("table")
+    p.add_argument("--rows", action="append", required=True, help="CSV of flown rows")
+    p.add_argument("--label", action="append", required=True, help="one per --rows file")
+    p.set_defaults(handler=table, variant=["none"])
     p = sub.add_parser("criteria")
     p.add_argument("--rows", action="append", required=True, help="CSV of flown rows")
     p.add_argument("--baselines", action="append", default=[], help="CSV with baseline rows")

@@ -160,3 +160,22 @@ def test_the_training_command_without_the_extra_names_it_and_shows_no_traceback(
     assert done.stderr.startswith("error: PPO training needs stable-baselines3 and torch")
     assert 'pip install -e ".[rl]"' in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "m.zip").exists()
+
+
+def test_the_controller_is_a_controller_with_the_alpha_policy_it_is_given():
+    from soarlab.control.alpha import ConstantAlpha
+    from soarlab.control.base import Controller
+
+    flight = sim.build(CueSoaringEnv(CUE_DEFAULT_SCENARIO)._base)
+    controller = PolicyController(
+        ScriptedPolicy((4,)),
+        PolicyConfig(),
+        alpha_policy=ConstantAlpha(0.07),
+        control_dt_s=0.01,
+        span_m=1.524,
+        field=flight.field,
+    )
+    assert isinstance(controller, Controller) and controller.theta is None
+    command = controller.reset(flight.aircraft.reset(flight.initial))
+    assert command.alpha_rad == 0.07 and command.beta_rad == 0.0
+    assert command.mu_rad == pytest.approx(25.0 * RAD_PER_DEG, rel=1e-12)  # the start's bank, held

@@ -40,7 +40,8 @@ def test_every_name_builds_a_controller_with_the_best_glide_alpha(state_factory)
     from soarlab.control.cue_sarsa import CueSarsaController
 
     assert controller_names() == [
-        "climb_rule", "cue_sarsa", "ekf_thermal", "fixed_bank", "oracle", "qlambda", "qlearning", "straight"
+        "climb_rule", "cue_sarsa", "ekf_thermal", "fixed_bank", "oracle", "ppo_policy", "qlambda",
+        "qlearning", "straight",
     ]  # fmt: skip
     kinds = {
         "cue_sarsa": CueSarsaController,
@@ -55,7 +56,8 @@ def test_every_name_builds_a_controller_with_the_best_glide_alpha(state_factory)
     no_thermals = ThermalField(
         0, thermal_seed=np.random.SeedSequence(1), noise_seed=np.random.SeedSequence(2)
     )
-    for name in controller_names():
+    # ppo_policy loads a trained model (the rl extra): tests/control/test_ppo_policy.py builds it.
+    for name in (n for n in controller_names() if n != "ppo_policy"):
         c = build(name, field=no_thermals)  # the oracle reads it, the cue learner senses it
         assert isinstance(c, kinds[name]) and isinstance(c, Controller)
         command = c.reset(state_factory(0.0))
