@@ -1,6 +1,7 @@
 """Train PPO (stable-baselines3, default settings) on the cue environment, on training seeds only.
 
-    python experiments/ppo_train.py --out docs/results/ppo/model.zip --timesteps 600000
+    python experiments/ppo_train.py --out docs/results/ppo/model.zip --timesteps 307200 \
+        --figure docs/img/ppo_curve.png
 
 Needs the optional ``rl`` extra (``pip install -e ".[rl]"``). One ``CueSoaringEnv``
 (``soarlab/CueSoaring-v0``) per condition of the learner study (young thermal, still air, thermal
@@ -176,7 +177,7 @@ def main(argv=None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--out", required=True, help="the model file (.zip)")
-    parser.add_argument("--timesteps", type=int, default=600_000)
+    parser.add_argument("--timesteps", type=int, default=307_200)
     parser.add_argument("--seed", type=int, default=0, help="PPO's own seed (network, sampling)")
     parser.add_argument("--condition", action="append", default=[], choices=CONDITIONS, help="only these")
     parser.add_argument("--figure", default=None, help="the learning-curve PNG (default <out>.curve.png)")
