@@ -76,12 +76,15 @@ def test_the_batch_row_is_the_reference_row(lab, tmp_path):
 
 
 def test_scenarios_it_does_not_cover_are_refused_by_name(lab, monkeypatch):
-    """Every built-in controller has kernels; one registered from outside (here the straight baseline's
-    builder under another name) does not, and the engine says so rather than fly something else."""
+    """Every built-in controller has kernels but ``ppo_policy`` (a trained torch network, flown by the
+    readable loop only); one registered from outside (here the straight baseline's builder under another
+    name) has none either, and the engine says so rather than fly something else."""
     monkeypatch.setitem(registry.CONTROLLERS, "level", registry.CONTROLLERS["straight"])
     plug_in = lab.scenario("thermal_birth", "controller={type: level}")
+    policy = lab.scenario("thermal_birth", "controller={type: ppo_policy}")
+    assert fast.unsupported_reason(policy).startswith("controller 'ppo_policy' (the fast engine flies ")
     for name in registry.CONTROLLERS:
-        if name != "level":
+        if name not in ("level", "ppo_policy"):
             assert (
                 fast.unsupported_reason(lab.scenario("thermal_birth", f"controller={{type: {name}}}")) is None
             )
