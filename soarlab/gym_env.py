@@ -71,7 +71,7 @@ from soarlab import sim
 from soarlab.aircraft.base import STATUS_BY_CODE, AircraftState, Command, FlightStatus
 from soarlab.control.alpha import AlphaPolicy
 from soarlab.control.cue_sarsa import bank_toward
-from soarlab.control.cues import wing_tips_m
+from soarlab.control.cues import decision_steps, wing_tips_m
 from soarlab.control.features import ObservationScales, clip, squash
 from soarlab.control.ppo_policy import (
     CUE_OBSERVATION_LIMIT,
@@ -496,13 +496,7 @@ class CueSoaringEnv(gymnasium.Env[np.ndarray, np.int64]):
                 f"scenario: the cue environment runs on the compiled engine, not for {reason}"
             )
         dt = self._base.timing.control_dt_s
-        decision = check_positive("decision_s", decision_s)
-        steps = decision / dt
-        if abs(steps - round(steps)) > 1e-6 * steps or round(steps) < 1:
-            raise ParameterError(
-                f"decision_s: must be a whole number of control periods ({dt!r} s), got {decision_s!r}"
-            )
-        self.decision_steps = round(steps)
+        self.decision_steps = decision_steps(decision_s, dt)
         self.decision_dt_s = self.decision_steps * dt
         levels = check_positive("bank_max_deg", bank_max_deg) / check_positive("bank_step_deg", bank_step_deg)
         if abs(levels - round(levels)) > 1e-9 or bank_max_deg >= 80.0:

@@ -42,7 +42,7 @@ import numpy as np
 
 from soarlab.aircraft.base import AircraftState, Command, point_wind
 from soarlab.control.alpha import AlphaPolicy
-from soarlab.control.cues import CueNoise, cue_level, updraft_acceleration_mps2, wing_tips_m
+from soarlab.control.cues import CueNoise, cue_level, decision_steps, updraft_acceleration_mps2, wing_tips_m
 from soarlab.control.features import first_max, greedy_action, tie_count
 from soarlab.errors import (
     ParameterError,
@@ -196,15 +196,10 @@ class CueSarsaController:
         if math.isnan(config.span_m) or math.isnan(config.reward_baseline_mps):
             raise ParameterError("span_m, reward_baseline_mps: must be given (or taken from the airframe)")
         dt = check_positive("control_dt_s", control_dt_s)
-        ratio = config.decision_s / dt
-        if abs(ratio - round(ratio)) > 1e-6 * ratio or round(ratio) < 1:
-            raise ParameterError(
-                f"decision_s: must be a whole number of control periods ({dt!r} s), got {config.decision_s!r}"
-            )
+        self._decision_steps = decision_steps(config.decision_s, dt)
         self.config = config
         self._alpha_policy = alpha_policy
         self._rng = rng
-        self._decision_steps = round(ratio)
         self._interval_s = self._decision_steps * dt
         self._step_rad = config.bank_step_deg * RAD_PER_DEG
         self._half = config.bank_half_levels

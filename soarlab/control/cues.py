@@ -31,7 +31,7 @@ from typing import Final
 
 import numpy as np
 
-from soarlab.errors import ParameterError
+from soarlab.errors import ParameterError, check_positive
 from soarlab.numerics import kernel
 
 NOISE_BLOCK: Final = 4096
@@ -98,6 +98,19 @@ def cue_level(value: float, width: float, n_levels: int) -> int:
     elif k < -half:
         k = -half
     return int(k) + half
+
+
+def decision_steps(decision_s: float, control_dt_s: float) -> int:
+    """How many control periods of ``control_dt_s`` make one decision of ``decision_s`` (a cue
+    controller's or environment's decision period); an error naming ``decision_s`` unless a whole
+    number of at least one."""
+    dt = check_positive("control_dt_s", control_dt_s)
+    steps = check_positive("decision_s", decision_s) / dt
+    if abs(steps - round(steps)) > 1e-6 * steps or round(steps) < 1:
+        raise ParameterError(
+            f"decision_s: must be a whole number of control periods ({dt!r} s), got {decision_s!r}"
+        )
+    return round(steps)
 
 
 class CueNoise:

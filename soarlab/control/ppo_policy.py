@@ -42,7 +42,7 @@ from soarlab.aircraft.base import AircraftState, Command, point_wind
 from soarlab.control.alpha import AlphaPolicy
 from soarlab.control.base import NoTheta
 from soarlab.control.cue_sarsa import bank_toward, polar_airframe
-from soarlab.control.cues import updraft_acceleration_mps2, wing_tips_m
+from soarlab.control.cues import decision_steps, updraft_acceleration_mps2, wing_tips_m
 from soarlab.errors import ParameterError, SoarlabError, check_positive, check_range
 from soarlab.numerics import kernel
 from soarlab.units import RAD_PER_DEG
@@ -171,16 +171,11 @@ class PolicyController(NoTheta):
         if not callable(getattr(field, "wind_at", None)):
             raise ParameterError(f"field: expected a wind field with wind_at(position_m, t_s), got {field!r}")
         dt = check_positive("control_dt_s", control_dt_s)
-        ratio = config.decision_s / dt
-        if abs(ratio - round(ratio)) > 1e-6 * ratio or round(ratio) < 1:
-            raise ParameterError(
-                f"decision_s: must be a whole number of control periods ({dt!r} s), got {config.decision_s!r}"
-            )
+        self._n = decision_steps(config.decision_s, dt)
         self.config = config
         self._policy = policy
         self._alpha_policy = alpha_policy
         self._dt_s = dt
-        self._n = round(ratio)
         self._interval_s = self._n * dt
         self._half = config.bank_half_levels
         self._step_rad = config.bank_step_deg * RAD_PER_DEG
