@@ -42,7 +42,14 @@ import numpy as np
 
 from soarlab.aircraft.base import AircraftState, Command, point_wind
 from soarlab.control.alpha import AlphaPolicy
-from soarlab.control.cues import CueNoise, cue_level, decision_steps, updraft_acceleration_mps2, wing_tips_m
+from soarlab.control.cues import (
+    CueNoise,
+    check_bank_levels,
+    cue_level,
+    decision_steps,
+    updraft_acceleration_mps2,
+    wing_tips_m,
+)
 from soarlab.control.features import first_max, greedy_action, tie_count
 from soarlab.errors import (
     ParameterError,
@@ -107,12 +114,7 @@ class CueSarsaConfig:
         check_positive("decision_s", self.decision_s)
         check_range("bank_max_deg", self.bank_max_deg, 0.0, 80.0, low_open=True)
         check_range("bank_step_deg", self.bank_step_deg, 0.0, self.bank_max_deg, low_open=True)
-        steps = self.bank_max_deg / self.bank_step_deg
-        if abs(steps - round(steps)) > 1e-9:
-            raise ParameterError(
-                f"bank_max_deg: must be a whole number of bank_step_deg ({self.bank_step_deg!r}), "
-                f"got {self.bank_max_deg!r}"
-            )
+        check_bank_levels(self.bank_max_deg, self.bank_step_deg)
         check_positive("bank_rate_dps", self.bank_rate_dps)
         for name in ("az_width_mps2", "dw_width_mps", "climb_width_mps", "learning_rate"):
             check_positive(name, getattr(self, name))

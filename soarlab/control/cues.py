@@ -113,6 +113,16 @@ def decision_steps(decision_s: float, control_dt_s: float) -> int:
     return round(steps)
 
 
+def check_bank_levels(bank_max_deg: float, bank_step_deg: float) -> None:
+    """A cue controller's bank targets, ``bank_step_deg`` apart up to ``+-bank_max_deg``: an error
+    naming ``bank_max_deg`` unless it is a whole number of steps."""
+    steps = bank_max_deg / bank_step_deg
+    if abs(steps - round(steps)) > 1e-9:
+        raise ParameterError(
+            f"bank_max_deg: must be a whole number of bank_step_deg ({bank_step_deg!r}), got {bank_max_deg!r}"
+        )
+
+
 class CueNoise:
     """Gaussian sensor noise for the cues from its own Generator, standard normals drawn in blocks of
     ``NOISE_BLOCK``; ``sigma * next()`` is one noisy reading's error. Without noise nothing is drawn."""

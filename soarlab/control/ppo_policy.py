@@ -42,7 +42,7 @@ from soarlab.aircraft.base import AircraftState, Command, point_wind
 from soarlab.control.alpha import AlphaPolicy
 from soarlab.control.base import NoTheta
 from soarlab.control.cue_sarsa import bank_toward, polar_airframe
-from soarlab.control.cues import decision_steps, updraft_acceleration_mps2, wing_tips_m
+from soarlab.control.cues import check_bank_levels, decision_steps, updraft_acceleration_mps2, wing_tips_m
 from soarlab.errors import ParameterError, SoarlabError, check_positive, check_range
 from soarlab.numerics import kernel
 from soarlab.units import RAD_PER_DEG
@@ -135,12 +135,7 @@ class PolicyConfig:
         if check_range("bank_max_deg", self.bank_max_deg, 0.0, 80.0, low_open=True) == 80.0:
             raise ParameterError(f"bank_max_deg: must be below 80 deg, got {self.bank_max_deg!r}")
         check_range("bank_step_deg", self.bank_step_deg, 0.0, self.bank_max_deg, low_open=True)
-        levels = self.bank_max_deg / self.bank_step_deg
-        if abs(levels - round(levels)) > 1e-9:
-            raise ParameterError(
-                f"bank_max_deg: must be a whole number of bank_step_deg ({self.bank_step_deg!r}), "
-                f"got {self.bank_max_deg!r}"
-            )
+        check_bank_levels(self.bank_max_deg, self.bank_step_deg)
         check_positive("bank_rate_dps", self.bank_rate_dps)
         if not math.isnan(self.span_m):
             check_positive("span_m", self.span_m)
