@@ -134,12 +134,16 @@ def test_a_usage_error_is_argparses_status_2(capsys):
     assert "invalid choice: 'no_such_command'" in capsys.readouterr().err
 
 
+REFERENCE = ("--engine", "reference")
+
+
 def test_ctrl_c_of_the_executable_mid_flight_prints_no_traceback(tmp_path):
     """A real SIGINT to ``soarlab run`` of the 1200 s long flight, two seconds in (imports done or
-    under way): exit status 130, one line, no traceback."""
+    under way): exit status 130, one line, no traceback. The readable loop flies it, which takes many
+    seconds (the compiled engine can land it in under two, and then there is nothing to interrupt)."""
     out = tmp_path / "run"
     process = subprocess.Popen(
-        [str(SOARLAB), "run", "scenarios/long_flight.yaml", "--out", str(out), "--no-figures"],
+        [str(SOARLAB), "run", "scenarios/long_flight.yaml", "--out", str(out), "--no-figures", *REFERENCE],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
