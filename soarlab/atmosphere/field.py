@@ -57,10 +57,21 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from soarlab.atmosphere.allen import max_mean_radius_m
-from soarlab.atmosphere.lanes import A_LIFE, N_ACTING, lane_rows, life_all, refresh_lanes
+from soarlab.atmosphere.lanes import (
+    A_LIFE,
+    DRAWN,
+    LANE_COLUMNS,
+    N_ACTING,
+    T_DEATH,
+    lane_row,
+    lane_rows,
+    life_all,
+    refresh_lanes,
+)
 from soarlab.atmosphere.registry import ThermalModel, thermal_model, vertical_lanes
 from soarlab.errors import ParameterError, check_finite, check_non_negative, check_positive, check_range
 from soarlab.numerics import kernel
+from soarlab.numerics.pcg64 import entropy_words, seeded_state, uniform
 from soarlab.seeding import seed_sequence
 
 if TYPE_CHECKING:
@@ -265,12 +276,16 @@ class ThermalField:
             self._check_fits_in_arena()
 
         self._thermal_seed = thermal_seed
+        self._thermal_entropy = _draw_entropy(thermal_seed)
+        self._range_table = np.array([getattr(self.ranges, name) for name in RANGE_NAMES], dtype=float)
         self._noise_seed = noise_seed
         self._has_noise = bool(np.any(self._noise_std > 0.0))
         self._inv_noise_dt = 1.0 / self.noise_dt_s
         self._noise_blocks: dict[int, NDArray[np.float64]] = {}
-        self._chains: list[list[Thermal]] = [[self._draw(i, 0, 0.0)] for i in range(self.n_thermals)]
-        self._deaths: list[list[float]] = [[chain[0].t_death_s] for chain in self._chains]
+        # Each slot's chain of generations, drawn when first asked for (the compiled engine asks
+        # ``slot_lanes`` instead and never needs them).
+        self._chains: list[list[Thermal]] = [[] for _ in range(self.n_thermals)]
+        self._deaths: list[list[float]] = [[] for _ in range(self.n_thermals)]
         self._windows: list[_Window] = []
 
     # --- construction helpers --------------------------------------------------------------------------
@@ -358,35 +373,39 @@ class ThermalField:
             )
 
     def _draw(self, slot: int, generation: int, t_birth_s: float) -> Thermal:
-        """Generation ``generation`` of ``slot``, from its own seed (see the module docstring)."""
-        seed = self._thermal_seed
-        sequence = np.random.SeedSequence(
-            seed.entropy, spawn_key=(*seed.spawn_key, slot, generation), pool_size=seed.pool_size
+        """Generation ``generation`` of ``slot``, from its own seed (``draw_generation``)."""
+        drawn = np.empty(len(DRAWN))
+        draw_generation(
+            self._thermal_entropy, slot, generation, t_birth_s, self._range_table, self.arena_radius_m, drawn
         )
-        rng = np.random.Generator(np.random.PCG64(sequence))
-        if generation > 0:
-            return Thermal(t_birth_s=t_birth_s, **self._draw_parameters(rng))
-        longest = self.ranges.t_off_s[1] + self.ranges.t_life_s[1]
-        while True:  # length-biased draw: accept with probability L / L_max
-            parameters = self._draw_parameters(rng)
-            cycle = parameters["t_off_s"] + parameters["t_life_s"]
-            if rng.uniform() * longest < cycle:
-                return Thermal(t_birth_s=-rng.uniform() * cycle, **parameters)
+        return Thermal(**dict(zip(DRAWN, drawn.tolist(), strict=True)))
 
-    def _draw_parameters(self, rng: np.random.Generator) -> dict[str, float]:
-        ranges = self.ranges
-        radius = self.arena_radius_m * math.sqrt(rng.uniform())
-        angle = 2.0 * math.pi * rng.uniform()
-        drawn = {"x0_m": radius * math.cos(angle), "y0_m": radius * math.sin(angle)}
-        for name in ("vx_mps", "vy_mps", "w_star_mps", "zi_m", "t_off_s", "t_life_s", "xi"):
-            low, high = getattr(ranges, name)
-            drawn[name] = float(rng.uniform(low, high))
-        return drawn
+    def slot_lanes(
+        self, t_end_s: float, thermal_seed: np.random.SeedSequence | None = None
+    ) -> NDArray[np.float64]:
+        """Every generation of every random slot born by ``t_end_s``, as lanes: an array (slots,
+        generations + 1, ``lanes.LANE_COLUMNS``), ``+inf`` after a slot's last generation (never born,
+        it ends the lane for ``lanes.refresh_lanes``). Drawn in compiled code, without ``Thermal``
+        objects: the same numbers as the field's own chains (``draw_generation``). With
+        ``thermal_seed``, the slots of the same field drawn from that seed instead of its own."""
+        entropy = self._thermal_entropy if thermal_seed is None else _draw_entropy(thermal_seed)
+        capacity = 8
+        while True:
+            table = np.full((self.n_thermals, capacity, len(LANE_COLUMNS)), np.inf)
+            generations = draw_slot_lanes(
+                entropy, self.n_thermals, float(t_end_s), self._range_table, self.arena_radius_m, table
+            )
+            if generations >= 0:
+                return table[:, : generations + 1]
+            capacity *= 2
 
     # --- the present thermals ----------------------------------------------------------------------------
 
     def _generation_at(self, slot: int, t: float) -> tuple[int, Thermal]:
         chain, deaths = self._chains[slot], self._deaths[slot]
+        if not chain:
+            chain.append(self._draw(slot, 0, 0.0))
+            deaths.append(chain[0].t_death_s)
         while deaths[-1] <= t:
             newborn = self._draw(slot, len(chain), deaths[-1])
             chain.append(newborn)
@@ -516,16 +535,18 @@ class ThermalField:
         block, row = divmod(k, NOISE_BLOCK)
         values = self._noise_blocks.get(block)
         if values is None:
-            seed = self._noise_seed
-            sequence = np.random.SeedSequence(
-                seed.entropy, spawn_key=(*seed.spawn_key, block), pool_size=seed.pool_size
-            )
-            values = np.random.Generator(np.random.PCG64(sequence)).standard_normal((NOISE_BLOCK, 3))
-            values *= self._noise_std
+            values = self.noise_block(block)
             if len(self._noise_blocks) >= _WINDOW_CACHE:
                 self._noise_blocks.pop(next(iter(self._noise_blocks)))
             self._noise_blocks[block] = values
         return values[row]
+
+    def noise_block(
+        self, block: int, noise_seed: np.random.SeedSequence | None = None
+    ) -> NDArray[np.float64]:
+        """Noise intervals ``block * NOISE_BLOCK ..`` as rows (north, east, up): ``noise_block``. With
+        ``noise_seed``, the same field's noise drawn from that seed instead of its own."""
+        return noise_block(self._noise_seed if noise_seed is None else noise_seed, block, self._noise_std)
 
     def _vertical(self, points: NDArray[np.float64], t: float) -> NDArray[np.float64]:
         """Thermals and sink, the model's blend, at points of shape (M, 3)."""
@@ -544,6 +565,97 @@ class ThermalField:
         return window_vertical(
             window.lanes, window.gen, x, y, z, t, self.area_m2, self.model.code, self.model_option_values
         )
+
+
+def _draw_entropy(thermal_seed: np.random.SeedSequence) -> NDArray[np.uint64]:
+    """The thermal seed's entropy words (``pcg64.entropy_words``) and room for the two words (slot,
+    generation) that ``draw_generation`` appends."""
+    return np.concatenate([entropy_words(thermal_seed), np.zeros(2, dtype=np.uint64)])
+
+
+def noise_block(noise_seed: np.random.SeedSequence, block: int, std_mps: NDArray) -> NDArray[np.float64]:
+    """Noise block ``block`` of a field whose noise seed is ``noise_seed``: ``NOISE_BLOCK`` rows of
+    standard normals (north, east, up) times the per-component ``std_mps``, from the generator of
+    ``SeedSequence(noise_seed.entropy, spawn_key=(*noise_seed.spawn_key, block))`` (module docstring)."""
+    sequence = np.random.SeedSequence(
+        noise_seed.entropy, spawn_key=(*noise_seed.spawn_key, block), pool_size=noise_seed.pool_size
+    )
+    values = np.random.Generator(np.random.PCG64(sequence)).standard_normal((NOISE_BLOCK, 3))
+    values *= std_mps
+    return values
+
+
+RANGE_NAMES: Final = ("vx_mps", "vy_mps", "w_star_mps", "zi_m", "t_off_s", "t_life_s", "xi")
+"""``ThermalRanges``' fields in the order a generation draws them (the rows of a range table)."""
+
+
+@kernel(inline=True)
+def _draw_parameters(state: NDArray, ranges: NDArray, arena_radius_m: float, drawn: NDArray) -> None:
+    """One set of parameters into ``drawn[:9]`` (``lanes.DRAWN`` order): the birth place uniform over
+    the arena disc (radius ``R sqrt(u)``, angle ``2 pi u``), then each of ``RANGE_NAMES`` uniform in its
+    range, in that order."""
+    radius = arena_radius_m * math.sqrt(uniform(state, 0.0, 1.0))
+    angle = 2.0 * math.pi * uniform(state, 0.0, 1.0)
+    drawn[0] = radius * math.cos(angle)
+    drawn[1] = radius * math.sin(angle)
+    for k in range(ranges.shape[0]):
+        drawn[2 + k] = uniform(state, ranges[k, 0], ranges[k, 1])
+
+
+@kernel
+def draw_generation(
+    entropy: NDArray, slot: int, generation: int, t_birth_s: float, ranges: NDArray, arena_radius_m: float,
+    drawn: NDArray,
+) -> None:  # fmt: skip
+    """Generation ``generation`` of random slot ``slot`` into ``drawn`` (``lanes.DRAWN``), from the
+    generator of ``SeedSequence(thermal_seed.entropy, spawn_key=(*thermal_seed.spawn_key, slot,
+    generation))`` (``numerics.pcg64``; ``entropy`` holds the thermal seed's words and two free words).
+
+    A later generation is born at ``t_birth_s`` (its predecessor's death). Generation 0 is the stationary
+    start (module docstring): parameters drawn until ``u L_max < L`` accepts their cycle ``L = t_off +
+    t_life`` (``L_max`` the longest the ranges allow), then born ``u L`` before ``t = 0``."""
+    n = entropy.shape[0]
+    entropy[n - 2] = np.uint64(slot)
+    entropy[n - 1] = np.uint64(generation)
+    state = np.empty(8, dtype=np.uint64)
+    seeded_state(entropy, n, state)
+    if generation > 0:
+        _draw_parameters(state, ranges, arena_radius_m, drawn)
+        drawn[9] = t_birth_s
+        return
+    longest = ranges[4, 1] + ranges[5, 1]
+    while True:
+        _draw_parameters(state, ranges, arena_radius_m, drawn)
+        cycle = drawn[6] + drawn[7]
+        if uniform(state, 0.0, 1.0) * longest < cycle:
+            drawn[9] = -uniform(state, 0.0, 1.0) * cycle
+            return
+
+
+@kernel
+def draw_slot_lanes(
+    entropy: NDArray, n_slots: int, t_end_s: float, ranges: NDArray, arena_radius_m: float, table: NDArray
+) -> int:
+    """``ThermalField.slot_lanes`` into ``table`` (slots x capacity x ``LANE_COLUMNS``, filled with
+    ``+inf``): each slot's generation 0, then the next one while the last one dies by ``t_end_s``.
+    Returns the most generations of a slot, or -1 when one does not fit (a lane keeps its last row
+    ``+inf``)."""
+    drawn = np.empty(10)
+    most = 0
+    for slot in range(n_slots):
+        generation = 0
+        t_birth = 0.0
+        while True:
+            if generation >= table.shape[1] - 1:
+                return -1
+            draw_generation(entropy, slot, generation, t_birth, ranges, arena_radius_m, drawn)
+            lane_row(drawn, table[slot, generation])
+            t_birth = table[slot, generation, T_DEATH]
+            generation += 1
+            if not t_birth <= t_end_s:
+                break
+        most = max(most, generation)
+    return most
 
 
 @kernel

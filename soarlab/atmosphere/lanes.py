@@ -48,30 +48,49 @@ H_WBAR, H_R2BAR, H_SWD, H_FLAG, H_COVER, H_NUMER, H_NEAR = range(12, len(ACTING_
 N_ACTING: Final = len(ACTING_ROWS)
 
 
+DRAWN: Final = (
+    "x0_m", "y0_m", "vx_mps", "vy_mps", "w_star_mps", "zi_m", "t_off_s", "t_life_s", "xi", "t_birth_s",
+)  # fmt: skip
+"""A thermal's own parameters (``field.Thermal``'s fields), in the order ``lane_row`` takes them."""
+
+
+@kernel(inline=True)
+def lane_row(drawn: NDArray, row: NDArray) -> None:
+    """The ``LANE_COLUMNS`` row of one thermal from its ``DRAWN`` parameters, into ``row``: the centre
+    it would have had at ``t = 0``, its life-cycle constants (``lifecycle.life_constants``), its birth
+    and its death ``t_birth + t_off + t_life`` (``Thermal.t_death_s``)."""
+    x0, y0, vx, vy, w_star, zi, t_off, t_life, xi, t_birth = (
+        drawn[0], drawn[1], drawn[2], drawn[3], drawn[4], drawn[5], drawn[6], drawn[7], drawn[8], drawn[9],
+    )  # fmt: skip
+    half_life, d, rate = life_constants(t_life, xi)
+    row[XA] = x0 - vx * t_birth
+    row[YA] = y0 - vy * t_birth
+    row[VX] = vx
+    row[VY] = vy
+    row[WSTAR] = w_star
+    row[ZI] = zi
+    row[INV_ZI] = 1.0 / zi
+    row[TMID] = t_birth + t_off + 0.5 * t_life
+    row[HALF_LIFE] = half_life
+    row[D] = d
+    row[RATE] = rate
+    row[T_BIRTH] = t_birth
+    row[T_DEATH] = t_birth + t_off + t_life
+
+
+@kernel
+def lane_rows_of(drawn: NDArray, rows: NDArray) -> None:
+    """``lane_row`` of each row of ``drawn`` (thermals x ``DRAWN``) into the rows of ``rows``."""
+    for i in range(drawn.shape[0]):
+        lane_row(drawn[i], rows[i])
+
+
 def lane_rows(thermals: Sequence[Thermal]) -> NDArray[np.float64]:
     """The ``LANE_COLUMNS`` rows of ``thermals``, shape ``(n, len(LANE_COLUMNS))``."""
     rows = np.empty((len(thermals), len(LANE_COLUMNS)))
-    if not thermals:
-        return rows
-
-    def column(name: str) -> NDArray[np.float64]:
-        return np.array([getattr(th, name) for th in thermals], dtype=float)
-
-    vx, vy, t_birth, zi, t_life = (column(n) for n in ("vx_mps", "vy_mps", "t_birth_s", "zi_m", "t_life_s"))
-    half_life, d, rate = life_constants(t_life, column("xi"))
-    rows[:, XA] = column("x0_m") - vx * t_birth
-    rows[:, YA] = column("y0_m") - vy * t_birth
-    rows[:, VX] = vx
-    rows[:, VY] = vy
-    rows[:, WSTAR] = column("w_star_mps")
-    rows[:, ZI] = zi
-    rows[:, INV_ZI] = 1.0 / zi
-    rows[:, TMID] = t_birth + column("t_off_s") + 0.5 * t_life
-    rows[:, HALF_LIFE] = half_life
-    rows[:, D] = d
-    rows[:, RATE] = rate
-    rows[:, T_BIRTH] = t_birth
-    rows[:, T_DEATH] = np.array([th.t_death_s for th in thermals])
+    if thermals:
+        drawn = np.array([[getattr(th, name) for name in DRAWN] for th in thermals], dtype=float)
+        lane_rows_of(drawn, rows)
     return rows
 
 

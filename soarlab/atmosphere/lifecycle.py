@@ -40,17 +40,28 @@ def life_coefficient(
         raise ParameterError(f"xi: must be in (0, 1], got {first_bad(xi_array, bad)!r}")
     t_life = positive_array("t_life_s", t_life_s)
     t_mid = finite_array("t_birth_s", t_birth_s) + non_negative_array("t_off_s", t_off_s) + 0.5 * t_life
-    constants = life_constants(t_life, xi_array)
+    t_life, xi_array = np.broadcast_arrays(t_life, xi_array)
+    constants = np.empty((3, t_life.size))
+    life_constants_many(np.ravel(t_life).astype(float), np.ravel(xi_array).astype(float), constants)
+    constants = tuple(row.reshape(t_life.shape) for row in constants)
     shape, (t, t_mid, half_life, d, rate) = flat_broadcast(finite_array("t_s", t_s), t_mid, *constants)
     out = np.empty(t.size)
     life_many(t, t_mid, half_life, d, rate, out)
     return out.reshape(shape)
 
 
-def life_constants(t_life_s: NDArray, xi: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+@kernel(inline=True)
+def life_constants(t_life_s: float, xi: float) -> tuple[float, float, float]:
     """``(t_life/2, D, pi T'/xi)``: what :func:`point_life` needs besides the mid-life time (unchecked)."""
     t_prime = (1.0 + xi) / t_life_s
     return 0.5 * t_life_s, (1.0 - xi) / (2.0 * t_prime), math.pi * t_prime / xi
+
+
+@kernel
+def life_constants_many(t_life_s: NDArray, xi: NDArray, out: NDArray) -> None:
+    """``life_constants`` element by element over equally long flat arrays, into the rows of ``out``."""
+    for i in range(t_life_s.shape[0]):
+        out[0, i], out[1, i], out[2, i] = life_constants(t_life_s[i], xi[i])
 
 
 @kernel(inline=True)

@@ -17,6 +17,7 @@ roll-out goes to memory or, row by row, into its run directory exactly as ``soar
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -27,10 +28,10 @@ from typing import Any, Final
 import numpy as np
 
 from soarlab import sim
-from soarlab.aircraft.base import FlightStatus
+from soarlab.aircraft.base import FlightStatus, InitialState
 from soarlab.aircraft.kinematics import wrap_angle_rad
 from soarlab.aircraft.point_mass import PointMassGlider
-from soarlab.atmosphere.field import NOISE_BLOCK, Thermal, ThermalField
+from soarlab.atmosphere.field import NOISE_BLOCK, ThermalField
 from soarlab.atmosphere.lanes import ACTING_ROWS, LANE_COLUMNS, lane_rows
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
@@ -54,7 +55,7 @@ from soarlab.fast.layout import (
 )
 from soarlab.scenario.rollouts import rollout_scenario
 from soarlab.scenario.schema import Scenario
-from soarlab.seeding import generator
+from soarlab.seeding import generator, seed_sequence
 from soarlab.units import RAD_PER_DEG
 
 DEFAULT_CHUNK_STEPS: Final = 2048
@@ -77,9 +78,11 @@ class FastResult:
     """One roll-out's outcome, its summary (the keys of ``sim.run``'s summary.json) and its logs.
 
     ``error`` is empty, or the message of the soarlab error that ended the flight (where ``sim.run``
-    raises). ``theta_log`` is a DataFrame with columns ``t_s, theta_0, ...`` as ``sim`` logs them;
-    ``trajectory`` (every log column) and ``thermals`` are DataFrames kept only when asked for.
-    ``wall_time_s`` in the summary is the batch's wall time divided by the number of roll-outs.
+    raises). ``theta_rows`` is the theta log as an array (``t_s, theta_0, ...`` as ``sim`` logs them),
+    ``theta_log`` the same as a DataFrame, built when first read (a DataFrame costs a roll-out about
+    as much as building it); ``trajectory`` (every log column) and ``thermals`` are DataFrames kept only
+    when asked for. ``wall_time_s`` in the summary is the batch's wall time divided by the number of
+    roll-outs.
     """
 
     scenario: Scenario
@@ -89,9 +92,16 @@ class FastResult:
     error: str
     summary: dict[str, Any]
     theta_final: np.ndarray
-    theta_log: Any
+    theta_rows: np.ndarray
     trajectory: Any = None
     thermals: Any = None
+
+    @functools.cached_property
+    def theta_log(self) -> Any:
+        import pandas as pd
+
+        size = self.theta_rows.shape[1] - 1
+        return pd.DataFrame(self.theta_rows, columns=["t_s", *(f"theta_{i}" for i in range(size))])
 
 
 def fly(
@@ -123,15 +133,21 @@ def fly(
     if not scenarios:
         return []
     started = time.perf_counter()
-    rollouts = [
-        _Rollout(
-            scenario,
-            keep_trajectory=keep_trajectory,
-            keep_thermals=keep_thermals,
-            out_dir=None if out_dirs is None else Path(out_dirs[k]),
+    rollouts: list[_Rollout] = []
+    templates: list[tuple[Scenario, _Rollout]] = []  # (seedless scenario, the roll-out built for it)
+    for k, scenario in enumerate(scenarios):
+        out_dir = None if out_dirs is None else Path(out_dirs[k])
+        key = _seedless(scenario) if out_dir is None and not keep_thermals else None
+        template = next((built for seedless, built in templates if seedless == key), None)
+        if template is not None:
+            rollouts.append(template.sibling(scenario, keep_trajectory=keep_trajectory))
+            continue
+        rollout = _Rollout(
+            scenario, keep_trajectory=keep_trajectory, keep_thermals=keep_thermals, out_dir=out_dir
         )
-        for k, scenario in enumerate(scenarios)
-    ]
+        if key is not None and not rollout.jsbsim:
+            templates.append((key, rollout))
+        rollouts.append(rollout)
     try:
         ends = _fly_rollouts(rollouts, chunk_steps, parallel, on_progress)
     except KeyboardInterrupt:
@@ -246,21 +262,58 @@ class _Rollout:
         self.summary_columns = tuple(name for name in SUMMARY_COLUMNS if name in self.columns)
         self.summary_index = [self.columns.index(name) for name in self.summary_columns]
         self.params = _params(self)
-        self.lanes = _lane_table(_lanes(self.field, scenario.duration_s + _LANE_MARGIN_S))
+        self.scripted_lanes = _scripted_lanes(self.field)
+        self._seed_streams(scenario)
+        self.out_dir = out_dir
+        self.writers = None if out_dir is None else _open_run_dir(self, out_dir)
+        self._start_logs(keep_trajectory, keep_thermals)
+
+    def sibling(self, scenario: Scenario, *, keep_trajectory: bool) -> _Rollout:
+        """A roll-out of ``scenario``, which differs from this one's only in its seeds (``_seedless``),
+        with no run directory and no thermal log: it shares this one's seed-free objects (learner,
+        recorder, columns, the params but the start) and draws its own thermals, noise, start and
+        exploration. Building it costs no ``sim.build``: the batch's roll-outs are cheap to set up."""
+        other = object.__new__(_Rollout)
+        other.__dict__.update(
+            (name, getattr(self, name))
+            for name in ("flight", "field", "learner", "recorder", "jsbsim", "width", "columns", "learns",
+                         "theta_size", "summary_columns", "summary_index", "scripted_lanes")
+        )  # fmt: skip
+        other.scenario = scenario
+        other.params = self.params.copy()
+        for name, value in _initial_values(sim.initial_state(scenario), self.flight.aircraft).items():
+            other.params[name] = value
+        other._seed_streams(scenario)
+        other.out_dir = None
+        other.writers = None
+        other._start_logs(keep_trajectory, keep_thermals=False)
+        return other
+
+    def _seed_streams(self, scenario: Scenario) -> None:
+        """What the roll-out draws from its seeds: its thermals as lanes (the scripted ones first), its
+        noise seed, and sim.build's exploration stream (a fresh Generator of the same seed and purpose).
+        The field's own objects are asked with the roll-out's seeds, so a sibling's draws are its own."""
+        self.noise_seed = seed_sequence(scenario.seed, "noise")
+        t_end_s = scenario.duration_s + _LANE_MARGIN_S
+        slots = (
+            self.field.slot_lanes(t_end_s, seed_sequence(scenario.seed, "thermals"))
+            if self.field.n_thermals
+            else np.full((0, 1, len(LANE_COLUMNS)), np.inf)
+        )
+        self.lanes = _lane_table(self.scripted_lanes, slots)
         controller = scenario.controller
-        # sim.build's exploration stream: a fresh Generator of the same seed and purpose.
         self.exploration = generator(
             scenario.seed if controller.seed is None else controller.seed, "exploration"
         )
+
+    def _start_logs(self, keep_trajectory: bool, keep_thermals: bool) -> None:
+        self.closed = False
         self.uniforms = np.empty(0)
         self.noise_blocks: dict[int, np.ndarray] = {}
         self.summary_rows: list[np.ndarray] = []
         self.trajectory: list[np.ndarray] | None = [] if keep_trajectory else None
         self.theta_rows: list[np.ndarray] = []
         self.thermal_rows: list[tuple[float, ...]] | None = [] if keep_thermals else None
-        self.out_dir = out_dir
-        self.writers = None if out_dir is None else _open_run_dir(self, out_dir)
-        self.closed = False
 
     # -- inputs of a chunk -----------------------------------------------------------------------------
 
@@ -292,9 +345,7 @@ class _Rollout:
     def _noise_block(self, block: int) -> np.ndarray:
         values = self.noise_blocks.get(block)
         if values is None:
-            # noise_mps draws the block with the field's own seeding and keeps it in its cache.
-            self.field.noise_mps((block * NOISE_BLOCK + NOISE_BLOCK // 2) * self.field.noise_dt_s)
-            values = self.field._noise_blocks[block]
+            values = self.field.noise_block(block, self.noise_seed)
             self.noise_blocks = {b: v for b, v in self.noise_blocks.items() if b == block - 1}
             self.noise_blocks[block] = values
         return values
@@ -339,10 +390,6 @@ class _Rollout:
         theta_final = (
             theta[: self.theta_size].reshape(self.learner.theta.shape).copy() if self.learns else np.empty(0)
         )
-        theta_log = pd.DataFrame(
-            _stack(self.theta_rows, 1 + self.theta_size),
-            columns=["t_s", *(f"theta_{i}" for i in range(self.theta_size))],
-        )
         logged = _Columns(_stack(self.summary_rows, len(self.summary_columns)), self.summary_columns)
         summary = {
             "flight_status": status.value,
@@ -363,7 +410,7 @@ class _Rollout:
             error=error,
             summary=summary,
             theta_final=theta_final,
-            theta_log=theta_log,
+            theta_rows=_stack(self.theta_rows, 1 + self.theta_size),
             trajectory=None
             if self.trajectory is None
             else pd.DataFrame(_stack(self.trajectory, len(self.columns)), columns=self.columns),
@@ -429,6 +476,23 @@ def _point_mass_values(aircraft: PointMassGlider) -> dict[str, float]:
     }
 
 
+def _initial_values(initial: InitialState, aircraft: Any) -> dict[str, float]:
+    """The start's part of ``layout.PARAMS`` (the alpha held from the start: the scenario's, else the
+    airframe's best glide)."""
+    alpha0 = aircraft.airframe.best_glide_alpha_rad() if initial.alpha_rad is None else initial.alpha_rad
+    return {
+        "init_x_m": initial.x_m,
+        "init_y_m": initial.y_m,
+        "init_z_m": initial.z_m,
+        "init_V_mps": initial.V_mps,
+        "init_gamma_rad": initial.gamma_rad,
+        "init_chi_rad": wrap_angle_rad(float(initial.heading_rad)),
+        "init_alpha_rad": alpha0,
+        "init_beta_rad": initial.beta_rad,
+        "init_mu_rad": initial.mu_rad,
+    }
+
+
 def _params(rollout: _Rollout) -> np.ndarray:
     """The roll-out's ``layout.PARAMS`` record, read off the reference objects ``sim.build`` made."""
     from soarlab.aircraft.jsbsim import JSBSimGlider  # here: the backend imports the kernels
@@ -441,9 +505,8 @@ def _params(rollout: _Rollout) -> np.ndarray:
     if point_mass and aircraft.integrator not in ("rk4", "euler"):
         raise ParameterError(f"fast engine: integrator {aircraft.integrator!r} is not transcribed")
     policy = learner.alpha_policy
-    af, timing, initial = aircraft.airframe, scenario.timing, flight.initial
+    timing, initial = scenario.timing, flight.initial
     noise = scenario.atmosphere.noise
-    alpha0 = af.best_glide_alpha_rad() if initial.alpha_rad is None else initial.alpha_rad
     values = _point_mass_values(aircraft) if point_mass else {}
     values |= {
         "physics_dt_s": timing.control_dt_s / timing.physics_substeps,
@@ -473,15 +536,7 @@ def _params(rollout: _Rollout) -> np.ndarray:
         "guard_bank_rad": guard.bank_rad,
         "heading_tolerance_rad": guard.tolerance_rad,
         "max_bank_step_rad": guard._max_step_rad,  # bank_rate * control_dt, not kept elsewhere
-        "init_x_m": initial.x_m,
-        "init_y_m": initial.y_m,
-        "init_z_m": initial.z_m,
-        "init_V_mps": initial.V_mps,
-        "init_gamma_rad": initial.gamma_rad,
-        "init_chi_rad": wrap_angle_rad(float(initial.heading_rad)),
-        "init_alpha_rad": alpha0,
-        "init_beta_rad": initial.beta_rad,
-        "init_mu_rad": initial.mu_rad,
+        **_initial_values(initial, aircraft),
     }
     record = np.zeros((), dtype=PARAMS)
     for name, value in values.items():
@@ -562,42 +617,30 @@ def _controller_values(controller: Any, name: str, field: ThermalField | None = 
     raise ParameterError(f"fast engine: controller {type(controller).__name__} has no kernels here")
 
 
-def _lanes(field: ThermalField, t_end_s: float) -> list[list[Thermal]]:
-    """The field's thermals up to ``t_end_s``, lane by lane in its window order: each scripted thermal,
-    then each random slot's generations.
-
-    The generations are read off ``thermals_at`` (which draws them from their own seeds): from ``t = 0``
-    on, each slot's next generation is the one present at its predecessor's death.
-    """
-    lanes: list[list[Thermal]] = [[thermal] for thermal in field.scripted]
-    slots: list[list[Thermal]] = [[] for _ in range(field.n_thermals)]
-    t = 0.0
-    while field.n_thermals:
-        snapshot = field.thermals_at(t)
-        deaths = []
-        for thermal, slot in zip(snapshot.thermals, snapshot.slot.tolist(), strict=True):
-            if slot >= 0:
-                if not slots[slot] or slots[slot][-1] is not thermal:
-                    slots[slot].append(thermal)
-                deaths.append(thermal.t_death_s)
-        t = min(deaths)
-        if t > t_end_s:
-            break
-    return lanes + slots
+def _scripted_lanes(field: ThermalField) -> np.ndarray:
+    """The field's scripted thermals as rows (``lanes.lane_rows``): one lane each, one generation."""
+    return lane_rows(field.scripted)
 
 
-def _lane_table(lanes: list[list[Thermal]]) -> np.ndarray:
-    """Lanes as an array (lanes, generations + 1, ``lanes.LANE_COLUMNS``) of ``lanes.lane_rows``, as
-    the readable field's windows hold them. The extra generation, never born (birth and death at
-    +inf), ends every lane (``lanes.refresh_lanes``)."""
-    thermals = [thermal for lane in lanes for thermal in lane]
-    table = np.full((len(lanes), max([len(lane) for lane in lanes] + [0]) + 1, len(LANE_COLUMNS)), np.inf)
-    if not thermals:
-        return table
-    lane_of = np.repeat(np.arange(len(lanes)), [len(lane) for lane in lanes])
-    generation = np.concatenate([np.arange(len(lane)) for lane in lanes if lane])
-    table[lane_of, generation] = lane_rows(thermals)
+def _lane_table(scripted: np.ndarray, slots: np.ndarray) -> np.ndarray:
+    """A roll-out's thermals as lanes, in the field's window order: an array (lanes, generations + 1,
+    ``lanes.LANE_COLUMNS``) with a lane per scripted thermal (rows ``scripted``), then each random
+    slot's generations (``ThermalField.slot_lanes``). The extra generation, never born (birth and death
+    at +inf), ends every lane (``lanes.refresh_lanes``)."""
+    depth = max(slots.shape[1], 2 if len(scripted) else 1)
+    table = np.full((len(scripted) + len(slots), depth, len(LANE_COLUMNS)), np.inf)
+    table[: len(scripted), 0] = scripted
+    table[len(scripted) :, : slots.shape[1]] = slots
     return table
+
+
+def _seedless(scenario: Scenario) -> Scenario:
+    """``scenario`` with its seeds (the scenario's and the controller's) set to 0: roll-outs of one
+    batch share it (``scenario.rollouts.rollout_scenario`` changes only those)."""
+    update: dict[str, Any] = {"seed": 0}
+    if scenario.controller.seed is not None:
+        update["controller"] = scenario.controller.model_copy(update={"seed": 0})
+    return scenario.model_copy(update=update)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -32,6 +32,39 @@ def test_roll_outs_in_lockstep_are_the_roll_outs_alone(lab):
     assert not together[0].trajectory["wind_up_mps"].equals(together[1].trajectory["wind_up_mps"])
 
 
+def test_a_batchs_cheap_roll_outs_fly_as_each_alone(lab):
+    # Roll-outs differing only in their seeds share one template's objects (engine._Rollout.sibling)
+    # and draw their own thermals, noise, start and exploration; each must be its own flight, alone.
+    # Random start, scripted and random thermals, noise, a fixed exploration seed, and a second
+    # scenario in the same batch (its own template).
+    base = lab.scenario(
+        "long_flight", "duration_s=1.5", "initial.random_heading=true", "initial.random_offset_m=200",
+        "controller.params.epsilon=0.3", "atmosphere.noise.vertical_std_mps=0.5", seed=5,
+    )  # fmt: skip
+    base = base.model_copy(update={"controller": base.controller.model_copy(update={"seed": 77})})
+    other = lab.scenario("thermal_birth", "duration_s=1.5", seed=6)
+    scenarios = [*(batch.rollout_scenario(base, i) for i in range(3)), other, batch.rollout_scenario(base, 3)]
+    flown = fast.fly(scenarios, keep_trajectory=True, parallel=False)
+    for scenario, result in zip(scenarios, flown, strict=True):
+        alone = fast.fly_one(scenario, keep_trajectory=True)
+        _frames_equal(alone.trajectory, result.trajectory)
+        _frames_equal(alone.theta_log, result.theta_log)
+        assert {k: v for k, v in alone.summary.items() if k not in ("wall_time_s", "steps_per_s")} == {
+            k: v for k, v in result.summary.items() if k not in ("wall_time_s", "steps_per_s")
+        }
+    starts = {(float(r.trajectory["x_m"][0]), float(r.trajectory["chi_rad"][0])) for r in flown}
+    assert len(starts) == len(scenarios)  # every roll-out drew its own start
+
+
+def test_slot_lanes_of_another_seed_are_that_seeds_field(lab):
+    flown = lab.scenario("long_flight", seed=3)
+    field = sim.build(flown).field
+    other = sim.build(flown.model_copy(update={"seed": 4})).field
+    seed = other._thermal_seed
+    assert np.array_equal(field.slot_lanes(300.0, seed), other.slot_lanes(300.0))
+    assert not np.array_equal(field.slot_lanes(300.0), other.slot_lanes(300.0))
+
+
 def test_the_chunk_length_changes_nothing(lab):
     # 7 steps per chunk: noise rows, uniforms and log rows cross many chunk boundaries.
     flown = lab.scenario("thermal_birth", "duration_s=0.5", "controller.params.epsilon=0.5")
@@ -113,7 +146,7 @@ def test_lanes_hold_the_fields_thermals_at_every_time(lab):
         "atmosphere.thermals.ranges.t_off_s=[0, 5]",
     )
     field = sim.build(flown).field
-    table = engine._lane_table(engine._lanes(field, 200.0))
+    table = field.slot_lanes(200.0)
     assert table.shape[0] == field.n_thermals and table.shape[2] == len(LANE_COLUMNS)
     for t in np.linspace(0.0, 200.0, 97):
         snapshot = field.thermals_at(float(t))
