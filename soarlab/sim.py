@@ -69,7 +69,8 @@ def build_field(scenario: Scenario) -> ThermalField:
 def initial_state(scenario: Scenario) -> InitialState:
     """The scenario's start, with the optional random heading and offset from the initial-state stream."""
     cfg = scenario.initial
-    rng = generator(scenario.seed, "initial_state")
+    drawn = cfg.random_heading or cfg.random_offset_m > 0.0
+    rng = generator(scenario.seed, "initial_state") if drawn else None
     heading_deg = rng.uniform(0.0, 360.0) if cfg.random_heading else cfg.heading_deg
     x_m, y_m = cfg.x_m, cfg.y_m
     if cfg.random_offset_m > 0.0:

@@ -276,7 +276,7 @@ class ThermalField:
             self._check_fits_in_arena()
 
         self._thermal_seed = thermal_seed
-        self._thermal_entropy = _draw_entropy(thermal_seed)
+        self._thermal_entropy = _with_draw_key(entropy_words(thermal_seed))
         self._range_table = np.array([getattr(self.ranges, name) for name in RANGE_NAMES], dtype=float)
         self._noise_seed = noise_seed
         self._has_noise = bool(np.any(self._noise_std > 0.0))
@@ -380,15 +380,14 @@ class ThermalField:
         )
         return Thermal(**dict(zip(DRAWN, drawn.tolist(), strict=True)))
 
-    def slot_lanes(
-        self, t_end_s: float, thermal_seed: np.random.SeedSequence | None = None
-    ) -> NDArray[np.float64]:
+    def slot_lanes(self, t_end_s: float, thermal_entropy: NDArray | None = None) -> NDArray[np.float64]:
         """Every generation of every random slot born by ``t_end_s``, as lanes: an array (slots,
         generations + 1, ``lanes.LANE_COLUMNS``), ``+inf`` after a slot's last generation (never born,
         it ends the lane for ``lanes.refresh_lanes``). Drawn in compiled code, without ``Thermal``
         objects: the same numbers as the field's own chains (``draw_generation``). With
-        ``thermal_seed``, the slots of the same field drawn from that seed instead of its own."""
-        entropy = self._thermal_entropy if thermal_seed is None else _draw_entropy(thermal_seed)
+        ``thermal_entropy``, another thermal seed's entropy words (``seeding.entropy_words``), the
+        slots of the same field drawn from that seed instead of its own."""
+        entropy = self._thermal_entropy if thermal_entropy is None else _with_draw_key(thermal_entropy)
         capacity = 8
         while True:
             table = np.full((self.n_thermals, capacity, len(LANE_COLUMNS)), np.inf)
@@ -567,10 +566,10 @@ class ThermalField:
         )
 
 
-def _draw_entropy(thermal_seed: np.random.SeedSequence) -> NDArray[np.uint64]:
-    """The thermal seed's entropy words (``pcg64.entropy_words``) and room for the two words (slot,
+def _with_draw_key(words: NDArray) -> NDArray[np.uint64]:
+    """A thermal seed's entropy words (``pcg64.entropy_words``) and room for the two words (slot,
     generation) that ``draw_generation`` appends."""
-    return np.concatenate([entropy_words(thermal_seed), np.zeros(2, dtype=np.uint64)])
+    return np.concatenate([np.asarray(words, dtype=np.uint64), np.zeros(2, dtype=np.uint64)])
 
 
 def noise_block(noise_seed: np.random.SeedSequence, block: int, std_mps: NDArray) -> NDArray[np.float64]:

@@ -53,9 +53,10 @@ from soarlab.fast.layout import (
     THETA_SIZE,
     trajectory_columns,
 )
+from soarlab.numerics.pcg64 import fill_doubles
 from soarlab.scenario.rollouts import rollout_scenario
 from soarlab.scenario.schema import Scenario
-from soarlab.seeding import generator, seed_sequence
+from soarlab.seeding import compiled_generator, entropy_words, seed_sequence
 from soarlab.units import RAD_PER_DEG
 
 DEFAULT_CHUNK_STEPS: Final = 2048
@@ -293,16 +294,16 @@ class _Rollout:
         """What the roll-out draws from its seeds: its thermals as lanes (the scripted ones first), its
         noise seed, and sim.build's exploration stream (a fresh Generator of the same seed and purpose).
         The field's own objects are asked with the roll-out's seeds, so a sibling's draws are its own."""
-        self.noise_seed = seed_sequence(scenario.seed, "noise")
+        self.noise_seed: np.random.SeedSequence | None = None  # made when the first block is drawn
         t_end_s = scenario.duration_s + _LANE_MARGIN_S
         slots = (
-            self.field.slot_lanes(t_end_s, seed_sequence(scenario.seed, "thermals"))
+            self.field.slot_lanes(t_end_s, entropy_words(scenario.seed, "thermals"))
             if self.field.n_thermals
             else np.full((0, 1, len(LANE_COLUMNS)), np.inf)
         )
         self.lanes = _lane_table(self.scripted_lanes, slots)
         controller = scenario.controller
-        self.exploration = generator(
+        self.exploration = compiled_generator(
             scenario.seed if controller.seed is None else controller.seed, "exploration"
         )
 
@@ -323,7 +324,9 @@ class _Rollout:
         blocks = [self.uniforms]
         have = len(self.uniforms)
         while have < 2 * n_steps + 2:
-            blocks.append(self.exploration.random(4096))
+            block = np.empty(4096)
+            fill_doubles(self.exploration, block)
+            blocks.append(block)
             have += 4096
         if len(blocks) > 1:
             self.uniforms = np.concatenate(blocks)
@@ -345,6 +348,8 @@ class _Rollout:
     def _noise_block(self, block: int) -> np.ndarray:
         values = self.noise_blocks.get(block)
         if values is None:
+            if self.noise_seed is None:
+                self.noise_seed = seed_sequence(self.scenario.seed, "noise")
             values = self.field.noise_block(block, self.noise_seed)
             self.noise_blocks = {b: v for b, v in self.noise_blocks.items() if b == block - 1}
             self.noise_blocks[block] = values

@@ -158,22 +158,27 @@ def uniform(state: NDArray, low: float, high: float) -> float:
 
 def entropy_words(sequence: np.random.SeedSequence, *extra_key: int) -> NDArray[np.uint64]:
     """The assembled entropy of ``SeedSequence(sequence.entropy, spawn_key=(*sequence.spawn_key,
-    *extra_key))`` as numpy assembles it: the entropy's 32-bit words (little-endian), zero-padded to the
-    pool size when there is a spawn key, then each key's words. ``extra_key`` values must lie in
-    ``[0, 2^32)`` (one word each), so that a kernel may append them itself."""
+    *extra_key))`` (``entropy_words_of``). ``extra_key`` values must lie in ``[0, 2^32)`` (one word each),
+    so that a kernel may append them itself."""
     if sequence.pool_size != POOL_SIZE:
         raise ParameterError(f"SeedSequence pool_size: expected {POOL_SIZE}, got {sequence.pool_size!r}")
-    if isinstance(sequence.entropy, bool) or not isinstance(sequence.entropy, int):
-        raise ParameterError(
-            "SeedSequence entropy: expected a non-negative int (soarlab.seeding), "
-            f"got {sequence.entropy!r:.80}"
-        )
-    if any(isinstance(key, bool) or not isinstance(key, int) for key in sequence.spawn_key):
-        raise ParameterError(f"SeedSequence spawn_key: expected ints, got {sequence.spawn_key!r:.80}")
-    if any(not 0 <= key < 2**32 for key in extra_key):
+    if any(isinstance(key, bool) or not isinstance(key, int) or not 0 <= key < 2**32 for key in extra_key):
         raise ParameterError(f"extra_key: expected ints in [0, 2^32), got {extra_key!r:.80}")
-    run = _int_words(sequence.entropy)
-    spawn = [word for key in (*sequence.spawn_key, *extra_key) for word in _int_words(key)]
+    return entropy_words_of(sequence.entropy, (*sequence.spawn_key, *extra_key))
+
+
+def entropy_words_of(entropy: int, spawn_key: tuple[int, ...]) -> NDArray[np.uint64]:
+    """The assembled entropy of ``SeedSequence(entropy, spawn_key=spawn_key)`` as numpy assembles it,
+    without building the sequence: the entropy's 32-bit words (little-endian), zero-padded to the pool
+    size when there is a spawn key, then each key's words."""
+    if isinstance(entropy, bool) or not isinstance(entropy, int):
+        raise ParameterError(
+            f"SeedSequence entropy: expected a non-negative int (soarlab.seeding), got {entropy!r:.80}"
+        )
+    if any(isinstance(key, bool) or not isinstance(key, int) for key in spawn_key):
+        raise ParameterError(f"SeedSequence spawn_key: expected ints, got {spawn_key!r:.80}")
+    run = _int_words(entropy)
+    spawn = [word for key in spawn_key for word in _int_words(key)]
     if spawn and len(run) < POOL_SIZE:
         run += [0] * (POOL_SIZE - len(run))
     return np.array(run + spawn, dtype=np.uint64)
@@ -197,3 +202,10 @@ def seeded_state(entropy: NDArray, n: int, state: NDArray) -> None:
     pool = np.empty(POOL_SIZE, dtype=np.uint64)
     seed_pool(entropy, n, pool)
     pcg64_seed(pool, state)
+
+
+@kernel
+def fill_doubles(state: NDArray, out: NDArray) -> None:
+    """``out[:] = Generator.random(len(out))`` of the generator whose state is ``state`` (advanced)."""
+    for i in range(out.shape[0]):
+        out[i] = next_double(state)

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from soarlab import batch, fast, runs, sim
+from soarlab import batch, fast, runs, seeding, sim
 from soarlab.atmosphere.lanes import LANE_COLUMNS, T_BIRTH, T_DEATH, VX, XA, YA
 from soarlab.control import registry
 from soarlab.errors import ParameterError
@@ -60,8 +60,8 @@ def test_slot_lanes_of_another_seed_are_that_seeds_field(lab):
     flown = lab.scenario("long_flight", seed=3)
     field = sim.build(flown).field
     other = sim.build(flown.model_copy(update={"seed": 4})).field
-    seed = other._thermal_seed
-    assert np.array_equal(field.slot_lanes(300.0, seed), other.slot_lanes(300.0))
+    words = seeding.entropy_words(4, "thermals")
+    assert np.array_equal(field.slot_lanes(300.0, words), other.slot_lanes(300.0))
     assert not np.array_equal(field.slot_lanes(300.0), other.slot_lanes(300.0))
 
 

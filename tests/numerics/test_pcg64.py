@@ -8,6 +8,7 @@ import re
 import numpy as np
 import pytest
 
+from soarlab import seeding
 from soarlab.errors import ParameterError
 from soarlab.numerics import pcg64
 from soarlab.scenario.rollouts import rollout_seed
@@ -77,3 +78,15 @@ def test_the_pool_is_numpys_pool():
 def test_unsupported_sequences_are_refused_by_name(sequence, extra, message):
     with pytest.raises(ParameterError, match=re.escape(message)):
         pcg64.entropy_words(sequence, *extra)
+
+
+@pytest.mark.parametrize("purpose", ["thermals", "noise", "exploration", "initial_state"])
+def test_a_purposes_compiled_generator_is_its_numpy_generator(purpose):
+    for seed in (0, 9001, rollout_seed(4, 19)):
+        assert np.array_equal(
+            seeding.entropy_words(seed, purpose), pcg64.entropy_words(seed_sequence(seed, purpose))
+        )
+        state = seeding.compiled_generator(seed, purpose)
+        drawn = np.empty(5000)  # more than one of the engine's 4096 blocks
+        pcg64.fill_doubles(state, drawn)
+        assert np.array_equal(drawn, seeding.generator(seed, purpose).random(5000))
