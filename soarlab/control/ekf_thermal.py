@@ -60,7 +60,7 @@ constants), and where this differs:
 - Roll rate: the bank command moves at most ``bank_rate_dps = 20`` deg/s (ArduPilot's roll limits
   are the airframe's tuning, not a soaring parameter).
 
-Three options are not ArduPilot's and are off by default (the defaults fly ArduPilot's configuration
+Five options are not ArduPilot's and are off by default (the defaults fly ArduPilot's configuration
 above, bit for bit as before they existed):
 
 - ``thermal_stall_margin_deg`` (default None: the policy's alpha): in the circle, hold the alpha this
@@ -76,6 +76,16 @@ above, bit for bit as before they existed):
   pass through the centre.
 - ``climb_exit_mps`` (default 0, ArduPilot's): the smoothed climb below which it leaves; ``-inf``
   switches that exit off.
+- ``cruise = "ring"``: in cruise, fly a circle of ``ring_radius_m`` (default ``PAPER_RING_RADIUS_M``,
+  389 m: the circle that encloses half of the paper's arena, where the thermals are born uniformly)
+  round the arena's centre (the origin), turning right, by the circle law of the thermalling circle
+  (``circle_bank_target``) at most the thermalling bank; after a thermal it steers back onto the ring.
+  It never meets the arena guard and never crosses the centre. ArduPilot has no counterpart: it flies
+  its mission between thermals.
+- ``cruise_speed = "min_sink"`` (default ``"policy"``: the alpha policy's alpha, best glide): cruise at
+  the alpha of the polar's minimum sink (``min_sink_alpha_rad``), moved at ``alpha_rate_dps``; the
+  counterpart of ArduPilot's ``SOAR_CRSE_ARSPD`` set to the minimum-sink airspeed, for time aloft
+  rather than distance.
 
 Altitude limits (``SOAR_ALT_MAX``/``MIN``/``CUTOFF``) and the motor have no counterpart here (gliders
 without motors, no altitude ceiling but the thermal's own). When the arena guard flies (``pause``), the
@@ -105,8 +115,11 @@ from soarlab.units import G_MPS2, RAD_PER_DEG
 
 CRUISE, THERMAL = 0, 1
 """Modes (``MEMORY``'s ``mode``)."""
-CRUISES: Final = ("straight", "search")
-"""``cruise``: wings level on the course the glider has, or search legs (module docstring)."""
+CRUISES: Final = ("straight", "search", "ring")
+"""``cruise``: wings level on the course the glider has, search legs, or a ring round the arena's centre
+(module docstring)."""
+CRUISE_SPEEDS: Final = ("policy", "min_sink")
+"""``cruise_speed``: the alpha policy's alpha (best glide), or the polar's minimum-sink alpha."""
 
 PARAMETERS: Final = (
     "control_dt_s", "ekf_steps", "vspeed_mps", "q_strength_var", "q_position_var", "r_var",
@@ -114,14 +127,14 @@ PARAMETERS: Final = (
     "distance_ahead_m", "min_thermal_s", "min_cruise_s", "thermal_bank_rad", "max_bank_step_rad",
     "trigger_gain", "polar_K", "polar_CD0", "polar_CdL", "polar_CLmin", "polar_k", "radial_gain",
     "course_gain_per_s", "bank_max_rad", "mccready_mps", "height_margin_m", "thermal_alpha_rad",
-    "max_alpha_step_rad", "search", "climb_exit_mps",
+    "max_alpha_step_rad", "search", "climb_exit_mps", "cruise_alpha_rad", "ring_radius_m",
 )  # fmt: skip
 """The entries of the parameter array ``ekf_thermal_act`` takes, in order."""
 (
     E_DT, E_EKF_STEPS, E_VSPEED, E_Q_W, E_Q_XY, E_R, E_P_W, E_P_R, E_P_XY, E_R_INIT, E_R_FLOOR, E_AHEAD,
     E_MIN_THERMAL, E_MIN_CRUISE, E_BANK, E_MAX_STEP, E_TRIGGER_GAIN, E_K, E_CD0, E_CDL, E_CLMIN, E_KIND,
     E_RADIAL_GAIN, E_COURSE_GAIN, E_BANK_MAX, E_MCCREADY, E_HEIGHT_MARGIN, E_THERMAL_ALPHA, E_ALPHA_STEP,
-    E_SEARCH, E_CLIMB_EXIT,
+    E_SEARCH, E_CLIMB_EXIT, E_CRUISE_ALPHA, E_RING,
 ) = range(len(PARAMETERS))  # fmt: skip
 
 MEMORY: Final = (
@@ -144,6 +157,32 @@ M_LEG, M_COURSE, M_STEERING = 33, 34, 35
 GOLDEN_FRACTION: Final = 0.5 * (math.sqrt(5.0) - 1.0)
 """The search legs' offsets: ``sin(offset)`` of leg ``k`` is ``frac(k GOLDEN_FRACTION)``."""
 N_MEMORY: Final = len(MEMORY)
+
+PAPER_RING_RADIUS_M: Final = 550.0 / math.sqrt(2.0)
+"""The search ring's default radius: the circle round the paper's arena centre (radius 550 m) that
+encloses half its area, the median distance from the centre of the thermals, which are born uniformly
+over the disc."""
+
+
+def min_sink_alpha_rad(airframe: Any) -> float:
+    """The alpha of the wings-level minimum sink on the glider's own polar (``polar_sink_mps``, the
+    netto variometer's): the airspeed of least sink by golden-section search between the stall limit's
+    airspeed and twice it (sink is unimodal in airspeed), then ``CL = K / V^2`` and the airframe's
+    ``alpha_for_CL``. Capped at the stall limit."""
+    polar = PolarCoefficients.of(airframe).as_tuple()
+    v_low = math.sqrt(polar[0] / airframe.lift_coefficient(airframe.alpha_max_rad))
+    a, b = v_low, 2.0 * v_low
+    c, d = b - GOLDEN_FRACTION * (b - a), a + GOLDEN_FRACTION * (b - a)
+    while b - a > 1e-9:
+        if polar_sink_mps(c, 0.0, *polar) < polar_sink_mps(d, 0.0, *polar):
+            b, d = d, c
+            c = b - GOLDEN_FRACTION * (b - a)
+        else:
+            a, c = c, d
+            d = a + GOLDEN_FRACTION * (b - a)
+    V = 0.5 * (a + b)
+    return min(airframe.alpha_for_CL(polar[0] / (V * V)), airframe.alpha_max_rad)
+
 
 LOG_FIELDS: Final = ("netto_mps", "circling", "ekf_strength_mps", "ekf_radius_m", "ekf_x_m", "ekf_y_m")
 """The controller's own log columns (then the commands), as ``log_fields`` gives them."""
@@ -178,6 +217,8 @@ class EkfThermalConfig:
     alpha_rate_dps: float = 1.0
     cruise: str = "straight"
     climb_exit_mps: float = 0.0
+    cruise_speed: str = "policy"
+    ring_radius_m: float = PAPER_RING_RADIUS_M
 
     def __post_init__(self) -> None:
         check_finite("vspeed_mps", self.vspeed_mps)
@@ -193,6 +234,11 @@ class EkfThermalConfig:
             check_positive(name, getattr(self, name))
         if self.cruise not in CRUISES:
             raise ParameterError(f"cruise: expected one of {', '.join(CRUISES)}, got {self.cruise!r}")
+        if self.cruise_speed not in CRUISE_SPEEDS:
+            raise ParameterError(
+                f"cruise_speed: expected one of {', '.join(CRUISE_SPEEDS)}, got {self.cruise_speed!r}"
+            )
+        check_positive("ring_radius_m", self.ring_radius_m)
         if self.thermal_stall_margin_deg is not None:
             check_positive("thermal_stall_margin_deg", self.thermal_stall_margin_deg)
         for name in ("distance_ahead_m", "min_thermal_s", "min_cruise_s"):
@@ -210,11 +256,19 @@ class EkfThermalConfig:
             )
 
     def parameters(
-        self, control_dt_s: float, polar: PolarCoefficients, alpha_max_rad: float = math.nan
+        self,
+        control_dt_s: float,
+        polar: PolarCoefficients,
+        alpha_max_rad: float = math.nan,
+        min_sink_alpha_rad: float = math.nan,
     ) -> np.ndarray:
         """The parameter array ``ekf_thermal_act`` takes (``PARAMETERS``); ``alpha_max_rad``, the
-        airframe's stall limit, is needed only with ``thermal_stall_margin_deg``."""
+        airframe's stall limit, is needed only with ``thermal_stall_margin_deg``, and
+        ``min_sink_alpha_rad`` (``min_sink_alpha_rad(airframe)``) only with ``cruise_speed: min_sink``."""
         dt = check_positive("control_dt_s", control_dt_s)
+        cruise_alpha = math.nan
+        if self.cruise_speed == "min_sink":
+            cruise_alpha = check_finite("min_sink_alpha_rad", min_sink_alpha_rad)
         thermal_alpha = math.nan
         if self.thermal_stall_margin_deg is not None:
             thermal_alpha = (
@@ -253,6 +307,8 @@ class EkfThermalConfig:
             "max_alpha_step_rad": self.alpha_rate_dps * RAD_PER_DEG * dt,
             "search": float(self.cruise == "search"),
             "climb_exit_mps": self.climb_exit_mps,
+            "cruise_alpha_rad": cruise_alpha,
+            "ring_radius_m": self.ring_radius_m if self.cruise == "ring" else math.nan,
         }
         return np.array([values[name] for name in PARAMETERS], dtype=np.float64)
 
@@ -269,6 +325,9 @@ class EkfThermal(NoTheta):
             control_dt_s,
             PolarCoefficients.of(airframe),
             PolarCoefficients.airframe_of(airframe).alpha_max_rad,
+            min_sink_alpha_rad(PolarCoefficients.airframe_of(airframe))
+            if config.cruise_speed == "min_sink"
+            else math.nan,
         )
         """``PARAMETERS``, as the compiled engine takes them too."""
         self.memory = np.zeros(N_MEMORY)
@@ -478,6 +537,11 @@ def ekf_thermal_act(
             rate = prm[E_COURSE_GAIN] * wrap_angle_rad(m[M_COURSE] - chi_rad)
             target = math.atan(airspeed_mps * rate / G_MPS2)
             target = bank if target > bank else -bank if target < -bank else target
+        elif not math.isnan(prm[E_RING]):  # the search ring round the arena's centre, turning right
+            target = circle_bank_target(
+                x_m, y_m, chi_rad, airspeed_mps, 0.0, 0.0, prm[E_RING], 1.0, prm[E_RADIAL_GAIN],
+                prm[E_COURSE_GAIN], bank,
+            )  # fmt: skip
     if m[M_MODE] == THERMAL:
         dt = prm[E_DT]
         tau = 3.0 * radius / airspeed_mps  # ArduPilot's 1 / (3 tau_circle) Hz low-pass, as a time constant
@@ -510,5 +574,7 @@ def ekf_thermal_act(
     alpha = alpha_glide_rad
     if m[M_MODE] == THERMAL and not math.isnan(prm[E_THERMAL_ALPHA]):
         alpha = prm[E_THERMAL_ALPHA]
+    elif m[M_MODE] == CRUISE and not math.isnan(prm[E_CRUISE_ALPHA]):
+        alpha = prm[E_CRUISE_ALPHA]
     m[M_ALPHA_0] = toward(m[M_ALPHA_0], alpha, prm[E_ALPHA_STEP])
     return m[M_MU_CMD], m[M_ALPHA_0]

@@ -17,12 +17,14 @@ from soarlab.control.ekf_thermal import (
     M_MODE,
     M_RESYNC,
     M_X,
+    PAPER_RING_RADIUS_M,
     PARAMETERS,
     THERMAL,
     EkfThermal,
     EkfThermalConfig,
     circle_bank_target,
     ekf_update,
+    min_sink_alpha_rad,
 )
 from soarlab.control.variometer import PolarCoefficients, polar_sink_mps
 from soarlab.errors import ParameterError
@@ -154,7 +156,8 @@ def test_the_parameters_carry_ardupilots_noise_as_variances_and_the_rates_per_pe
     [
         ("r_mps", 0.0), ("thermal_bank_deg", 85.0), ("min_cruise_s", -1.0), ("height_margin_m", -1.0),
         ("thermal_stall_margin_deg", 0.0), ("alpha_rate_dps", -1.0), ("cruise", "spiral"),
-        ("climb_exit_mps", math.inf), ("climb_exit_mps", "-inf"),
+        ("climb_exit_mps", math.inf), ("climb_exit_mps", "-inf"), ("cruise_speed", "fast"),
+        ("ring_radius_m", 0.0), ("ring_radius_m", math.nan),
     ],
 )  # fmt: skip
 def test_a_bad_parameter_is_named(key, value):
@@ -221,3 +224,55 @@ def test_search_legs_turn_off_the_course_at_each_hand_back_by_the_golden_sequenc
     straight.reset(make_state(V_mps=15.94, chi_rad=0.2))
     straight.pause()
     assert straight.act(make_state(1.0, V_mps=15.94, chi_rad=0.2)).mu_rad == 0.0
+
+
+def test_the_minimum_sink_alpha_is_the_exact_polars_minimum_sink():
+    # The oracle: soarlab.polar's exact steady glide, minimised over alpha by its own golden search.
+    # The variometer's polar drops cos(gamma) from the lift balance (gamma is 2.7 deg at minimum sink),
+    # which moves the minimum by a few thousandths of a degree.
+    from soarlab.polar import analytic_polar, steady_glide
+
+    exact = analytic_polar(AIRFRAME, []).min_sink
+    alpha = min_sink_alpha_rad(AIRFRAME)
+    assert alpha == pytest.approx(exact.alpha_rad, abs=0.01 * RAD_PER_DEG)
+    assert steady_glide(AIRFRAME, alpha).sink_mps == pytest.approx(exact.sink_mps, rel=1e-6)
+    # Slower than best glide and below the stall limit (the polar's minimum is inside the range).
+    assert AIRFRAME.best_glide_alpha_rad() < alpha < AIRFRAME.alpha_max_rad - RAD_PER_DEG
+
+
+def test_a_minimum_sink_cruise_holds_that_alpha_in_cruise_and_the_thermalling_alpha_in_the_circle():
+    controller = _controller(cruise_speed="min_sink", thermal_stall_margin_deg=4.0, alpha_rate_dps=1.0)
+    target = min_sink_alpha_rad(AIRFRAME)
+    V = 15.94
+    sink = polar_sink_mps(V, 0.0, *PolarCoefficients.of(AIRFRAME).as_tuple())
+    controller.reset(make_state(V_mps=V, energy_rate_mps=-sink))
+    steps = math.ceil((target - 0.07) / (0.01 * RAD_PER_DEG)) + 5  # from 0.07 rad at 0.01 deg a period
+    for k in range(1, steps + 1):
+        command = controller.act(make_state(0.01 * k, x_m=V * 0.01 * k, V_mps=V, energy_rate_mps=-sink))
+    assert controller.memory[M_MODE] == CRUISE
+    assert command.alpha_rad == pytest.approx(target, abs=1e-12)
+    assert command.mu_rad == 0.0  # straight cruise: wings level
+    default = _controller(thermal_stall_margin_deg=4.0)
+    default.reset(make_state(V_mps=V))
+    assert default.act(make_state(0.01, V_mps=V)).alpha_rad == 0.07  # the policy's alpha by default
+
+
+@pytest.mark.parametrize("ring_m", [PAPER_RING_RADIUS_M, 250.0])
+def test_on_the_search_ring_it_banks_the_rings_coordinated_turn(ring_m):
+    # On the ring round the arena's centre (the origin), along its right-hand tangent, the bank settles
+    # at the coordinated turn of that circle, atan(V^2 / (g r)): 4.7 deg on the 389 m ring at 15.94 m/s.
+    controller = _controller(cruise="ring", ring_radius_m=ring_m)
+    V, theta = 15.94, 1.1
+    x, y, chi = ring_m * math.cos(theta), ring_m * math.sin(theta), theta + 0.5 * math.pi
+    controller.reset(make_state(x_m=x, y_m=y, V_mps=V, chi_rad=chi))
+    for k in range(1, 201):
+        mu = controller.act(make_state(0.01 * k, x_m=x, y_m=y, V_mps=V, chi_rad=chi)).mu_rad
+    assert mu == pytest.approx(math.atan(V * V / (G_MPS2 * ring_m)), rel=1e-12)
+    assert PAPER_RING_RADIUS_M**2 == pytest.approx(0.5 * 550.0**2)  # half the arena's area inside
+    # Near the centre, heading 135 deg off the course it wants (45 deg right of the bearing out, since
+    # the law aims 45 deg outward of the tangent there), it turns left at the thermalling bank, its limit.
+    far = _controller(cruise="ring", ring_radius_m=ring_m)
+    far.reset(make_state(x_m=1.0, V_mps=V, chi_rad=math.pi))
+    for k in range(1, 401):
+        mu = far.act(make_state(0.01 * k, x_m=1.0, V_mps=V, chi_rad=math.pi)).mu_rad
+    assert mu == pytest.approx(-30.0 * RAD_PER_DEG)

@@ -28,6 +28,13 @@ CASES = {
         "controller={type: ekf_thermal, params: {thermal_stall_margin_deg: 4, climb_exit_mps: -0.5}}",
         "duration_s=90",
     ),
+    # The cruise options: the polar's minimum-sink alpha in cruise (the engine hands it to the alpha
+    # policy), and the search ring (small here, so that the glider meets the young thermal in 90 s).
+    "ekf_thermal_cruise": (
+        "controller={type: ekf_thermal, params: {thermal_stall_margin_deg: 4, vspeed_mps: 0.35, "
+        "cruise_speed: min_sink, cruise: ring, ring_radius_m: 80}}",
+        "duration_s=90",
+    ),
 }
 
 
