@@ -55,12 +55,14 @@ from soarlab.scenario import load_scenario  # noqa: E402
 FIELD_16 = ("atmosphere.thermals.count=16", "atmosphere.thermals.ranges.zi_m=[1200, 1400]")
 DEFAULT_LOGGING = ("logging.rate_hz=50", "logging.thermal_rate_hz=1", "logging.theta_rate_hz=10")
 TARGETS = {
-    "single": 1.0,
-    "batch 50": 3.0,
+    "single": 3.0,
+    "batch 50": 8.0,
     "batch 500": 10.0,
     "jsbsim step": 0.5,
-    "jsbsim loop": 0.5,
+    "jsbsim loop": 0.7,
 }
+BUILD_TARGET_US = 200.0
+"""The most a roll-out of a batch may cost to set up, and to fly one step and summarise."""
 RSS_LIMIT_MB = 500.0
 HOUR_S = 3600.0
 
@@ -164,6 +166,24 @@ def fast_batch(k: int, duration_s: float, backend: str | None = None, *overrides
         return sum(r.control_steps for r in results)
 
     return work
+
+
+def rollout_costs_us(k: int, repeat: int) -> tuple[float, float]:
+    """CPU microseconds per roll-out, the best of ``repeat``, for a batch of ``k`` roll-outs of the
+    benchmark's scenario: building them (``engine.build_rollouts``, what ``fast.fly`` does before the
+    first step) and ``fast.fly`` of one control step each, end to end (build, flight, summaries)."""
+    base = scenario(0.001)
+    flown = [batch.rollout_scenario(base, i) for i in range(k)]
+    fast.fly(flown[:2])  # load the kernels, untimed
+    build = fly = math.inf
+    for _ in range(repeat):
+        started = time.process_time()
+        engine.build_rollouts(flown, False, False, None)
+        build = min(build, time.process_time() - started)
+        started = time.process_time()
+        fast.fly(flown, parallel=False)
+        fly = min(fly, time.process_time() - started)
+    return build / k * 1e6, fly / k * 1e6
 
 
 def controller_us(repeat: int) -> tuple[float, float]:
@@ -332,6 +352,7 @@ def main(argv: list[str] | None = None) -> int:
         note = f"roll-out-steps/s, {duration * scale:g} s roll-outs, end to end"
         add(f"fast, batch of K = {k} in lockstep", fast_batch(k, duration * scale), f"batch {k}", note)
     reference_us, fast_us = controller_us(repeat)
+    build_us, one_step_us = rollout_costs_us(500, repeat)
     add(
         "JSBSim backend, full step (wind, loops, state)",
         backend_steps(int(50_000 * scale)),
@@ -366,6 +387,13 @@ def main(argv: list[str] | None = None) -> int:
         )  # fmt: skip
     rows.append(Row("controller decision + update, reference", reference_us, "us", note="ArenaGuard.act"))
     rows.append(Row("controller decision + update, fast", fast_us, "us", note="kernels._guard_act"))
+    for name, value, note in (
+        ("building a roll-out of a batch", build_us, "CPU us per roll-out, K = 500: engine.build_rollouts"),
+        ("one-step roll-out, end to end", one_step_us,
+         "CPU us per roll-out, K = 500 one-step flights: build, first noise block, summary"),
+    ):  # fmt: skip
+        target = f"<= {BUILD_TARGET_US:g} us"
+        rows.append(Row(name, value, "us", None, target, value <= BUILD_TARGET_US, note))
     if args.rss != "none":
         rows += rss_rows(args.rss, tuple(args.rss_durations))
 

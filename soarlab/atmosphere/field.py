@@ -276,7 +276,7 @@ class ThermalField:
             self._check_fits_in_arena()
 
         self._thermal_seed = thermal_seed
-        self._thermal_entropy = _with_draw_key(entropy_words(thermal_seed))
+        self._thermal_entropy = entropy_words(thermal_seed, name="thermal_seed")
         self._range_table = np.array([getattr(self.ranges, name) for name in RANGE_NAMES], dtype=float)
         self._noise_seed = noise_seed
         self._has_noise = bool(np.any(self._noise_std > 0.0))
@@ -387,7 +387,11 @@ class ThermalField:
         objects: the same numbers as the field's own chains (``draw_generation``). With
         ``thermal_entropy``, another thermal seed's entropy words (``seeding.entropy_words``), the
         slots of the same field drawn from that seed instead of its own."""
-        entropy = self._thermal_entropy if thermal_entropy is None else _with_draw_key(thermal_entropy)
+        entropy = (
+            self._thermal_entropy
+            if thermal_entropy is None
+            else _checked_words("thermal_entropy", thermal_entropy)
+        )
         capacity = 8
         while True:
             table = np.full((self.n_thermals, capacity, len(LANE_COLUMNS)), np.inf)
@@ -534,18 +538,17 @@ class ThermalField:
         block, row = divmod(k, NOISE_BLOCK)
         values = self._noise_blocks.get(block)
         if values is None:
-            values = self.noise_block(block)
+            values = self.noise_block(block).upto(NOISE_BLOCK)
             if len(self._noise_blocks) >= _WINDOW_CACHE:
                 self._noise_blocks.pop(next(iter(self._noise_blocks)))
             self._noise_blocks[block] = values
         return values[row]
 
-    def noise_block(
-        self, block: int, noise_seed: np.random.SeedSequence | None = None
-    ) -> NDArray[np.float64]:
-        """Noise intervals ``block * NOISE_BLOCK ..`` as rows (north, east, up): ``noise_block``. With
-        ``noise_seed``, the same field's noise drawn from that seed instead of its own."""
-        return noise_block(self._noise_seed if noise_seed is None else noise_seed, block, self._noise_std)
+    def noise_block(self, block: int, noise_seed: np.random.SeedSequence | None = None) -> NoiseBlock:
+        """Noise intervals ``block * NOISE_BLOCK ..`` as rows (north, east, up), drawn as far as asked
+        (``NoiseBlock``). With ``noise_seed``, the same field's noise drawn from that seed instead of
+        its own."""
+        return NoiseBlock(self._noise_seed if noise_seed is None else noise_seed, block, self._noise_std)
 
     def _vertical(self, points: NDArray[np.float64], t: float) -> NDArray[np.float64]:
         """Thermals and sink, the model's blend, at points of shape (M, 3)."""
@@ -566,22 +569,50 @@ class ThermalField:
         )
 
 
-def _with_draw_key(words: NDArray) -> NDArray[np.uint64]:
-    """A thermal seed's entropy words (``pcg64.entropy_words``) and room for the two words (slot,
-    generation) that ``draw_generation`` appends."""
-    return np.concatenate([np.asarray(words, dtype=np.uint64), np.zeros(2, dtype=np.uint64)])
+def _checked_words(name: str, words: object) -> NDArray[np.uint64]:
+    """``words`` if it is a seed's entropy words (``seeding.entropy_words``: 1-D, uint64, each below
+    2^32), else a ParameterError naming ``name``."""
+    if not (isinstance(words, np.ndarray) and words.dtype == np.uint64 and words.ndim == 1 and len(words)):
+        raise ParameterError(
+            f"{name}: expected a seed's entropy words (seeding.entropy_words: 1-D uint64), got {words!r:.80}"
+        )
+    if np.any(words >= np.uint64(2**32)):
+        raise ParameterError(f"{name}: expected 32-bit words (each below 2^32), got {words!r:.80}")
+    return words
+
+
+class NoiseBlock:
+    """Noise block ``block`` of a field whose noise seed is ``noise_seed``, drawn as far as asked:
+    ``NOISE_BLOCK`` rows of standard normals (north, east, up) times the per-component ``std_mps``, from
+    the generator of ``SeedSequence(noise_seed.entropy, spawn_key=(*noise_seed.spawn_key, block))``
+    (module docstring). numpy's ``standard_normal`` fills its output in order, so the first rows of a
+    block are the same whether the block is drawn whole or a piece at a time: a short flight draws only
+    the rows it reaches."""
+
+    __slots__ = ("_rng", "_std", "drawn", "values")
+
+    def __init__(self, noise_seed: np.random.SeedSequence, block: int, std_mps: NDArray) -> None:
+        sequence = np.random.SeedSequence(
+            noise_seed.entropy, spawn_key=(*noise_seed.spawn_key, block), pool_size=noise_seed.pool_size
+        )
+        self._rng = np.random.Generator(np.random.PCG64(sequence))
+        self._std = std_mps
+        self.values = np.empty((NOISE_BLOCK, 3))
+        self.drawn = 0
+
+    def upto(self, rows: int) -> NDArray[np.float64]:
+        """The block's array, its first ``rows`` rows drawn (the rest may not be yet)."""
+        if rows > self.drawn:
+            piece = self._rng.standard_normal((rows - self.drawn, 3))
+            piece *= self._std
+            self.values[self.drawn : rows] = piece
+            self.drawn = rows
+        return self.values
 
 
 def noise_block(noise_seed: np.random.SeedSequence, block: int, std_mps: NDArray) -> NDArray[np.float64]:
-    """Noise block ``block`` of a field whose noise seed is ``noise_seed``: ``NOISE_BLOCK`` rows of
-    standard normals (north, east, up) times the per-component ``std_mps``, from the generator of
-    ``SeedSequence(noise_seed.entropy, spawn_key=(*noise_seed.spawn_key, block))`` (module docstring)."""
-    sequence = np.random.SeedSequence(
-        noise_seed.entropy, spawn_key=(*noise_seed.spawn_key, block), pool_size=noise_seed.pool_size
-    )
-    values = np.random.Generator(np.random.PCG64(sequence)).standard_normal((NOISE_BLOCK, 3))
-    values *= std_mps
-    return values
+    """Noise block ``block`` of a field whose noise seed is ``noise_seed``, whole (``NoiseBlock``)."""
+    return NoiseBlock(noise_seed, block, std_mps).upto(NOISE_BLOCK)
 
 
 RANGE_NAMES: Final = ("vx_mps", "vy_mps", "w_star_mps", "zi_m", "t_off_s", "t_life_s", "xi")
@@ -608,16 +639,18 @@ def draw_generation(
 ) -> None:  # fmt: skip
     """Generation ``generation`` of random slot ``slot`` into ``drawn`` (``lanes.DRAWN``), from the
     generator of ``SeedSequence(thermal_seed.entropy, spawn_key=(*thermal_seed.spawn_key, slot,
-    generation))`` (``numerics.pcg64``; ``entropy`` holds the thermal seed's words and two free words).
+    generation))`` (``numerics.pcg64``; ``entropy`` holds the thermal seed's words).
 
     A later generation is born at ``t_birth_s`` (its predecessor's death). Generation 0 is the stationary
     start (module docstring): parameters drawn until ``u L_max < L`` accepts their cycle ``L = t_off +
     t_life`` (``L_max`` the longest the ranges allow), then born ``u L`` before ``t = 0``."""
     n = entropy.shape[0]
-    entropy[n - 2] = np.uint64(slot)
-    entropy[n - 1] = np.uint64(generation)
+    key = np.empty(n + 2, dtype=np.uint64)
+    key[:n] = entropy
+    key[n] = np.uint64(slot)
+    key[n + 1] = np.uint64(generation)
     state = np.empty(8, dtype=np.uint64)
-    seeded_state(entropy, n, state)
+    seeded_state(key, n + 2, state)
     if generation > 0:
         _draw_parameters(state, ranges, arena_radius_m, drawn)
         drawn[9] = t_birth_s

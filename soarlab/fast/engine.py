@@ -1,14 +1,19 @@
 """The fast engine's driver: scenarios in, K roll-outs flown in lockstep by the compiled kernels, results out.
 
 Each scenario is first built by the reference (``soarlab.sim.build``): its field, point mass, Q-learner
-and guard are the objects whose constants the kernels read, so nothing is configured twice. Then, per
-roll-out, in Python and with the reference's own code:
+and guard are the objects whose constants the kernels read, so nothing is configured twice. Roll-outs
+of one batch differ only in their seeds (``scenario.rollouts.rollout_scenario``), so only the first of
+them is built so; the others are its *siblings* (``_Rollout.sibling``), which share its seed-free
+objects and draw only what their seeds decide. Per roll-out, from its seeds:
 
-- the thermal schedule: every generation of every slot up to the end of the flight, read off
-  ``ThermalField.thermals_at`` (which draws them), as lanes (``kernels`` module docstring);
-- the noise: the field's own noise blocks (``ThermalField.noise_mps`` draws and caches them);
-- the exploration uniforms: ``Generator.random(4096)`` blocks of the learner's stream, drawn as
-  ``QLearningController._uniform`` draws them.
+- the thermal schedule: every generation of every slot up to the end of the flight, as lanes
+  (``kernels`` module docstring), drawn by the field's compiled draws (``ThermalField.slot_lanes``:
+  the numbers its own chains hold);
+- the noise: the field's own noise blocks (``ThermalField.noise_block``);
+- the exploration uniforms: the learner's stream in blocks of 4096, the numbers of
+  ``Generator.random`` that ``QLearningController._uniform`` draws, from a compiled PCG64 state
+  (``seeding.compiled_generator``);
+- the start (``sim.initial_state``).
 
 The kernels then fly every roll-out a chunk of control steps at a time (the roll-outs share nothing;
 with ``parallel`` they are spread over the cores), and after each chunk the decimated log of each
@@ -31,7 +36,7 @@ from soarlab import sim
 from soarlab.aircraft.base import FlightStatus, InitialState
 from soarlab.aircraft.kinematics import wrap_angle_rad
 from soarlab.aircraft.point_mass import PointMassGlider
-from soarlab.atmosphere.field import NOISE_BLOCK, ThermalField
+from soarlab.atmosphere.field import NOISE_BLOCK, NoiseBlock, ThermalField
 from soarlab.atmosphere.lanes import ACTING_ROWS, LANE_COLUMNS, lane_rows
 from soarlab.control.arena import ArenaGuard
 from soarlab.control.baselines import ClimbRule, FixedBank, Straight
@@ -134,21 +139,7 @@ def fly(
     if not scenarios:
         return []
     started = time.perf_counter()
-    rollouts: list[_Rollout] = []
-    templates: list[tuple[Scenario, _Rollout]] = []  # (seedless scenario, the roll-out built for it)
-    for k, scenario in enumerate(scenarios):
-        out_dir = None if out_dirs is None else Path(out_dirs[k])
-        key = _seedless(scenario) if out_dir is None and not keep_thermals else None
-        template = next((built for seedless, built in templates if seedless == key), None)
-        if template is not None:
-            rollouts.append(template.sibling(scenario, keep_trajectory=keep_trajectory))
-            continue
-        rollout = _Rollout(
-            scenario, keep_trajectory=keep_trajectory, keep_thermals=keep_thermals, out_dir=out_dir
-        )
-        if key is not None and not rollout.jsbsim:
-            templates.append((key, rollout))
-        rollouts.append(rollout)
+    rollouts = build_rollouts(scenarios, keep_trajectory, keep_thermals, out_dirs)
     try:
         ends = _fly_rollouts(rollouts, chunk_steps, parallel, on_progress)
     except KeyboardInterrupt:
@@ -158,6 +149,30 @@ def fly(
         raise
     wall_s = (time.perf_counter() - started) / len(rollouts)
     return [rollout.finish(*ends[k], wall_s) for k, rollout in enumerate(rollouts)]
+
+
+def build_rollouts(
+    scenarios: Sequence[Scenario], keep_trajectory: bool, keep_thermals: bool, out_dirs: Sequence[Path] | None
+) -> list[_Rollout]:
+    """``fly``'s roll-outs before flight: each scenario built once (``_Rollout``), except those that
+    differ from an earlier one only in their seeds, which are its siblings (``_Rollout.sibling``;
+    point mass, no run directory, no thermal log)."""
+    rollouts: list[_Rollout] = []
+    templates: dict[str, _Rollout] = {}  # seedless scenario (as JSON) -> the roll-out built for it
+    for k, scenario in enumerate(scenarios):
+        out_dir = None if out_dirs is None else Path(out_dirs[k])
+        key = _seedless(scenario).model_dump_json() if out_dir is None and not keep_thermals else None
+        template = None if key is None else templates.get(key)
+        if template is not None:
+            rollouts.append(template.sibling(scenario, keep_trajectory=keep_trajectory))
+            continue
+        rollout = _Rollout(
+            scenario, keep_trajectory=keep_trajectory, keep_thermals=keep_thermals, out_dir=out_dir
+        )
+        if key is not None and not rollout.jsbsim:
+            templates[key] = rollout
+        rollouts.append(rollout)
+    return rollouts
 
 
 def _fly_rollouts(rollouts, chunk_steps: int, parallel: bool | None, on_progress) -> list:
@@ -291,9 +306,10 @@ class _Rollout:
         return other
 
     def _seed_streams(self, scenario: Scenario) -> None:
-        """What the roll-out draws from its seeds: its thermals as lanes (the scripted ones first), its
-        noise seed, and sim.build's exploration stream (a fresh Generator of the same seed and purpose).
-        The field's own objects are asked with the roll-out's seeds, so a sibling's draws are its own."""
+        """What the roll-out draws from its seeds: its thermals as lanes (the scripted ones first) and
+        sim.build's exploration stream (a compiled PCG64 state of the same seed and purpose); its noise
+        seed is made when the first noise block is drawn (``_noise_block``). The template's field is
+        asked with the roll-out's own seeds, so a sibling's draws are its own."""
         self.noise_seed: np.random.SeedSequence | None = None  # made when the first block is drawn
         t_end_s = scenario.duration_s + _LANE_MARGIN_S
         slots = (
@@ -310,7 +326,7 @@ class _Rollout:
     def _start_logs(self, keep_trajectory: bool, keep_thermals: bool) -> None:
         self.closed = False
         self.uniforms = np.empty(0)
-        self.noise_blocks: dict[int, np.ndarray] = {}
+        self.noise_blocks: dict[int, NoiseBlock] = {}
         self.summary_rows: list[np.ndarray] = []
         self.trajectory: list[np.ndarray] | None = [] if keep_trajectory else None
         self.theta_rows: list[np.ndarray] = []
@@ -320,16 +336,13 @@ class _Rollout:
 
     def uniforms_for(self, n_steps: int) -> np.ndarray:
         """At least the next ``2 n_steps + 2`` uniforms of the exploration stream (a reset and
-        ``n_steps`` decisions, each drawing at most two), drawn in ``_uniform``'s blocks of 4096."""
-        blocks = [self.uniforms]
-        have = len(self.uniforms)
-        while have < 2 * n_steps + 2:
-            block = np.empty(4096)
-            fill_doubles(self.exploration, block)
-            blocks.append(block)
-            have += 4096
-        if len(blocks) > 1:
-            self.uniforms = np.concatenate(blocks)
+        ``n_steps`` decisions, each drawing at most two): ``Generator.random``'s numbers, which do not
+        depend on how many are drawn at a time."""
+        need = 2 * n_steps + 2 - len(self.uniforms)
+        if need > 0:
+            more = np.empty(need)
+            fill_doubles(self.exploration, more)
+            self.uniforms = np.concatenate([self.uniforms, more])
         return self.uniforms
 
     def consumed(self, n_used: int) -> None:
@@ -340,12 +353,11 @@ class _Rollout:
         filled = 0
         while filled < len(out):
             block, row = divmod(k_lo + filled, NOISE_BLOCK)
-            values = self._noise_block(block)
             take = min(NOISE_BLOCK - row, len(out) - filled)
-            out[filled : filled + take] = values[row : row + take]
+            out[filled : filled + take] = self._noise_block(block).upto(row + take)[row : row + take]
             filled += take
 
-    def _noise_block(self, block: int) -> np.ndarray:
+    def _noise_block(self, block: int) -> NoiseBlock:
         values = self.noise_blocks.get(block)
         if values is None:
             if self.noise_seed is None:
@@ -641,7 +653,8 @@ def _lane_table(scripted: np.ndarray, slots: np.ndarray) -> np.ndarray:
 
 def _seedless(scenario: Scenario) -> Scenario:
     """``scenario`` with its seeds (the scenario's and the controller's) set to 0: roll-outs of one
-    batch share it (``scenario.rollouts.rollout_scenario`` changes only those)."""
+    batch share it (``scenario.rollouts.rollout_scenario`` changes only those). Compared as JSON, so
+    that ``0.0`` and ``-0.0`` differ and a batch finds its template in a dict."""
     update: dict[str, Any] = {"seed": 0}
     if scenario.controller.seed is not None:
         update["controller"] = scenario.controller.model_copy(update={"seed": 0})
@@ -705,10 +718,15 @@ class _Batch:
         self.flying = self.st["done"] == 0
         for k in np.flatnonzero(self.flying):
             r, s, p = self.rollouts[k], self.st[k], self.params[k]
+            # The chunk's steps, at most: a short flight draws only the noise and uniforms it reaches.
+            steps = min(self.chunk_steps, int(p["n_steps"]) - int(s["step"]) + 1)
             if p["has_noise"]:
                 self.noise_k0[k] = max(math.floor(float(s["t_s"]) * float(p["inv_noise_dt"])) - 2, 0)
-                r.noise_rows(int(self.noise_k0[k]), self.noise[k])
-            values = r.uniforms_for(self.chunk_steps)
+                reach = float(p["inv_noise_dt"] * p["physics_dt_s"] * p["substeps"]) * (steps + 1)
+                rows = min(math.ceil(reach) + 5, len(self.noise[k]))
+                r.noise_rows(int(self.noise_k0[k]), self.noise[k, :rows])
+                self.noise[k, rows:] = np.nan  # never reached; NaN would end the flight, not mislead it
+            values = r.uniforms_for(steps)
             self.uniforms[k, : len(values)] = values
             s["u_next"] = 0
             s["u_len"] = len(values)

@@ -156,29 +156,36 @@ def uniform(state: NDArray, low: float, high: float) -> float:
     return low + (high - low) * next_double(state)
 
 
-def entropy_words(sequence: np.random.SeedSequence, *extra_key: int) -> NDArray[np.uint64]:
+def entropy_words(
+    sequence: np.random.SeedSequence, *extra_key: int, name: str = "SeedSequence"
+) -> NDArray[np.uint64]:
     """The assembled entropy of ``SeedSequence(sequence.entropy, spawn_key=(*sequence.spawn_key,
-    *extra_key))`` (``entropy_words_of``). ``extra_key`` values must lie in ``[0, 2^32)`` (one word each),
-    so that a kernel may append them itself."""
+    *extra_key))`` (``entropy_words_of``; errors name ``name``). ``extra_key`` values must lie in
+    ``[0, 2^32)`` (one word each), so that a kernel may append them itself."""
+    if not isinstance(sequence, np.random.SeedSequence):
+        raise ParameterError(f"{name}: expected a numpy.random.SeedSequence, got {sequence!r:.80}")
     if sequence.pool_size != POOL_SIZE:
-        raise ParameterError(f"SeedSequence pool_size: expected {POOL_SIZE}, got {sequence.pool_size!r}")
+        raise ParameterError(f"{name} pool_size: expected {POOL_SIZE}, got {sequence.pool_size!r}")
     if any(isinstance(key, bool) or not isinstance(key, int) or not 0 <= key < 2**32 for key in extra_key):
         raise ParameterError(f"extra_key: expected ints in [0, 2^32), got {extra_key!r:.80}")
-    return entropy_words_of(sequence.entropy, (*sequence.spawn_key, *extra_key))
+    return entropy_words_of(sequence.entropy, (*sequence.spawn_key, *extra_key), name=name)
 
 
-def entropy_words_of(entropy: int, spawn_key: tuple[int, ...]) -> NDArray[np.uint64]:
+def entropy_words_of(
+    entropy: int, spawn_key: tuple[int, ...], name: str = "SeedSequence"
+) -> NDArray[np.uint64]:
     """The assembled entropy of ``SeedSequence(entropy, spawn_key=spawn_key)`` as numpy assembles it,
     without building the sequence: the entropy's 32-bit words (little-endian), zero-padded to the pool
-    size when there is a spawn key, then each key's words."""
-    if isinstance(entropy, bool) or not isinstance(entropy, int):
+    size when there is a spawn key, then each key's words. Integer entropy only (soarlab's seeds are
+    integers, ``soarlab.seeding``); errors name ``name``."""
+    if isinstance(entropy, bool) or not isinstance(entropy, int | np.integer) or entropy < 0:
         raise ParameterError(
-            f"SeedSequence entropy: expected a non-negative int (soarlab.seeding), got {entropy!r:.80}"
+            f"{name} entropy: expected a non-negative integer (soarlab.seeding), got {entropy!r:.80}"
         )
-    if any(isinstance(key, bool) or not isinstance(key, int) for key in spawn_key):
-        raise ParameterError(f"SeedSequence spawn_key: expected ints, got {spawn_key!r:.80}")
-    run = _int_words(entropy)
-    spawn = [word for key in spawn_key for word in _int_words(key)]
+    if any(isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 0 for k in spawn_key):
+        raise ParameterError(f"{name} spawn_key: expected non-negative integers, got {spawn_key!r:.80}")
+    run = _int_words(int(entropy))
+    spawn = [word for key in spawn_key for word in _int_words(int(key))]
     if spawn and len(run) < POOL_SIZE:
         run += [0] * (POOL_SIZE - len(run))
     return np.array(run + spawn, dtype=np.uint64)
@@ -186,8 +193,6 @@ def entropy_words_of(entropy: int, spawn_key: tuple[int, ...]) -> NDArray[np.uin
 
 def _int_words(value: int) -> list[int]:
     """numpy's ``_coerce_to_uint32_array`` of a non-negative int: its 32-bit words, least first."""
-    if value < 0:
-        raise ParameterError(f"SeedSequence entropy and keys: expected non-negative ints, got {value}")
     words = [value & 0xFFFFFFFF]
     value >>= 32
     while value:
