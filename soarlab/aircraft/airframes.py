@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from soarlab.errors import ParameterError, check_finite, check_positive
 from soarlab.units import G_MPS2, RAD_PER_DEG, RHO_SEA_LEVEL_KGPM3
@@ -156,3 +157,15 @@ def get_airframe(name: str) -> BeelerAirframe:
         raise ParameterError(
             f"airframe: unknown point-mass airframe {name!r}; expected one of {sorted(AIRFRAMES)}"
         ) from None
+
+
+def beeler_airframe_of(airframe: Any) -> Any:
+    """The Beeler airframe whose polar and geometry ``airframe`` flies: ``airframe`` itself when it is a
+    ``BeelerAirframe``, the one a JSBSim twin copies (its ``twin_of``) for a twin, and ``airframe``
+    unchanged otherwise (an airframe that copies none). Callers that need a Beeler polar refuse the
+    last case themselves (``isinstance(..., BeelerAirframe)``); callers that only want a span take what
+    the airframe has."""
+    if isinstance(airframe, BeelerAirframe):
+        return airframe
+    twin_of = getattr(airframe, "twin_of", None)
+    return airframe if twin_of is None else get_airframe(twin_of)

@@ -40,6 +40,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from soarlab.aircraft.airframes import beeler_airframe_of
 from soarlab.aircraft.base import AircraftState, Command, point_wind
 from soarlab.control.alpha import AlphaPolicy
 from soarlab.control.cues import (
@@ -466,21 +467,11 @@ def best_glide_sink_mps(airframe: Any) -> float | None:
     return airframe.steady_airspeed_mps(CL) * airframe.drag_coefficient(CL, 0.0) / CL
 
 
-def polar_airframe(airframe: Any) -> Any:
-    """The airframe whose polar and span the cue learner uses: a JSBSim twin's Beeler airframe."""
-    twin_of = getattr(airframe, "twin_of", None)
-    if twin_of:
-        from soarlab.aircraft.airframes import get_airframe
-
-        return get_airframe(twin_of)
-    return airframe
-
-
 def config_with_airframe(params: dict[str, Any], airframe: Any) -> CueSarsaConfig:
     """``CueSarsaConfig(**params)`` with the span and the best-glide baseline from ``airframe`` when not
-    given."""
+    given (a JSBSim twin's from the Beeler airframe it copies)."""
     config = CueSarsaConfig(**params)
-    polar = polar_airframe(airframe)
+    polar = beeler_airframe_of(airframe)
     updates: dict[str, float] = {}
     if math.isnan(config.span_m):
         span = getattr(polar, "span_m", None)

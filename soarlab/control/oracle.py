@@ -49,7 +49,9 @@ from typing import Any, Final
 
 import numpy as np
 
+from soarlab.aircraft.airframes import BeelerAirframe, beeler_airframe_of
 from soarlab.aircraft.base import AircraftState, Command
+from soarlab.aircraft.point_mass import drag_polar
 from soarlab.atmosphere.allen import CEILING_H, contribution, height_terms
 from soarlab.atmosphere.field import ThermalField
 from soarlab.control.alpha import AlphaPolicy, alpha_command_at
@@ -132,18 +134,13 @@ class OracleConfig:
 
     def parameters(self, control_dt_s: float, airframe: Any) -> np.ndarray:
         """The parameter array ``oracle_act`` takes (``PARAMETERS``), with the airframe's polar."""
-        from soarlab.aircraft.airframes import BeelerAirframe, get_airframe
-
         dt = check_positive("control_dt_s", control_dt_s)
-        twin_of = getattr(airframe, "twin_of", None)
-        if not isinstance(airframe, BeelerAirframe) and twin_of is not None:
-            airframe = get_airframe(twin_of)
-        if not isinstance(airframe, BeelerAirframe):
+        af = beeler_airframe_of(airframe)
+        if not isinstance(af, BeelerAirframe):
             raise ParameterError(
                 f"airframe: the oracle needs a Beeler polar (a BeelerAirframe or a JSBSim twin of one), got "
                 f"{getattr(airframe, 'name', airframe)!r}"
             )
-        af = airframe
         values = {
             "plan_steps": float(max(1, round(self.plan_period_s / dt))),
             "horizon_s": self.horizon_s,
@@ -286,9 +283,10 @@ def steady_turn(
 ) -> tuple[float, float, float]:
     """``(V, sink, radius)`` of the point mass's steady helix at ``CL`` and bank ``mu`` (beta = 0):
     ``gamma = -atan2(CD, CL cos mu)``, ``V^2 = K cos(gamma) / (CL cos mu)``, ``sink = -V sin(gamma)``,
-    ``radius = V^2 cos(gamma) / (g tan mu)`` (``soarlab.polar.steady_glide``; ``K = 2 m g / (rho S)``)."""
+    ``radius = V^2 cos(gamma) / (g tan mu)`` (``soarlab.polar.steady_glide``; ``K = 2 m g / (rho S)``),
+    with ``CD`` the point mass's ``drag_polar`` at ``CC = 0``."""
     cos_mu = math.cos(mu_rad)
-    CD = CD0 + CdL * (CL - CLmin) * (CL - CLmin) + induced_k * CL * CL
+    CD = drag_polar(CL, 0.0, CD0, CdL, CLmin, induced_k, 0.0)
     gamma = -math.atan2(CD, CL * cos_mu)
     cos_g = math.cos(gamma)
     V = math.sqrt(K_m2ps2 * cos_g / (CL * cos_mu))

@@ -38,10 +38,11 @@ from typing import Any, Final, Protocol
 
 import numpy as np
 
+from soarlab.aircraft.airframes import beeler_airframe_of
 from soarlab.aircraft.base import AircraftState, Command, point_wind
 from soarlab.control.alpha import AlphaPolicy
 from soarlab.control.base import NoTheta
-from soarlab.control.cue_sarsa import bank_toward, polar_airframe
+from soarlab.control.cue_sarsa import bank_toward
 from soarlab.control.cues import check_bank_levels, decision_steps, updraft_acceleration_mps2, wing_tips_m
 from soarlab.errors import ParameterError, SoarlabError, check_positive, check_range
 from soarlab.numerics import kernel
@@ -301,7 +302,7 @@ def build(params: dict[str, Any], *, alpha_policy, control_dt_s, airframe, field
         raise ParameterError("ppo_policy: needs the wind field for the wing-tip cue (sim.build passes it)")
     span = config.span_m
     if math.isnan(span):
-        span = getattr(polar_airframe(airframe), "span_m", None)
+        span = getattr(beeler_airframe_of(airframe), "span_m", None)
         if span is None:
             raise ParameterError("span_m: required for an airframe without a span")
     policy = load_ppo(config.model_path, 2 * config.bank_half_levels + 1)

@@ -30,6 +30,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from soarlab.aircraft.airframes import BeelerAirframe, beeler_airframe_of
+from soarlab.aircraft.point_mass import drag_polar
 from soarlab.errors import ParameterError
 from soarlab.numerics import kernel
 from soarlab.units import G_MPS2, RHO_SEA_LEVEL_KGPM3
@@ -58,13 +60,10 @@ class PolarCoefficients:
         )
 
     @staticmethod
-    def airframe_of(airframe: Any) -> Any:
-        """The Beeler airframe itself, or the one a JSBSim twin copies (``twin_of``)."""
-        from soarlab.aircraft.airframes import BeelerAirframe, get_airframe
-
-        twin_of = getattr(airframe, "twin_of", None)
-        if not isinstance(airframe, BeelerAirframe) and twin_of is not None:
-            airframe = get_airframe(twin_of)
+    def airframe_of(airframe: Any) -> BeelerAirframe:
+        """The Beeler airframe itself, or the one a JSBSim twin copies (``airframes.beeler_airframe_of``);
+        a ``ParameterError`` for an airframe with no Beeler polar."""
+        airframe = beeler_airframe_of(airframe)
         if not isinstance(airframe, BeelerAirframe):
             raise ParameterError(
                 f"airframe: the netto variometer needs a Beeler polar (a BeelerAirframe or a JSBSim twin of "
@@ -87,11 +86,11 @@ def polar_sink_mps(
     induced_k: float,
 ) -> float:
     """The still-air sink rate (positive down) of a steady turn at ``airspeed_mps`` and ``bank_rad``:
-    ``CL = K / (V^2 cos mu)``, ``CD = CD0 + CdL (CL - CLmin)^2 + k CL^2``,
-    ``sink = V sin(atan(CD / (CL cos mu)))`` (module docstring)."""
+    ``CL = K / (V^2 cos mu)``, ``CD = CD0 + CdL (CL - CLmin)^2 + k CL^2`` (the point mass's
+    ``drag_polar`` at ``CC = 0``), ``sink = V sin(atan(CD / (CL cos mu)))`` (module docstring)."""
     cos_mu = math.cos(bank_rad)
     CL = K_m2ps2 / (airspeed_mps * airspeed_mps * cos_mu)
-    CD = CD0 + CdL * (CL - CLmin) * (CL - CLmin) + induced_k * CL * CL
+    CD = drag_polar(CL, 0.0, CD0, CdL, CLmin, induced_k, 0.0)
     return airspeed_mps * math.sin(math.atan2(CD, CL * cos_mu))
 
 

@@ -3,6 +3,8 @@ optimum, and its thermal table is the field's."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -31,7 +33,7 @@ from soarlab.control.oracle import (
 )
 from soarlab.errors import ParameterError
 from soarlab.polar import steady_glide
-from soarlab.units import RAD_PER_DEG
+from soarlab.units import G_MPS2, RAD_PER_DEG
 
 AIRFRAME = BeelerAirframe()
 PARAMETERS = OracleConfig().parameters(0.001, AIRFRAME)
@@ -49,6 +51,35 @@ def test_the_steady_turn_is_the_polars_helix(alpha_deg, bank_deg):
         pytest.approx(expected.sink_mps, rel=1e-12),
         pytest.approx(expected.turn_radius_m, rel=1e-12),
     )
+
+
+@pytest.mark.parametrize(("alpha_deg", "bank_deg"), [(7.0, 0.0), (7.0, 30.0), (7.0, 45.0), (4.1, 20.0)])
+def test_the_steady_turn_is_the_point_mass_drag_law_to_the_bit(alpha_deg, bank_deg):
+    # MODELS.md §3 at beta = 0, written out: CD = CD0 + CdL (CL - CLmin)^2 + k (CL^2) (the point mass's
+    # drag_polar), gamma = -atan2(CD, CL cos mu), V^2 = K cos(gamma) / (CL cos mu), sink = -V sin(gamma),
+    # r = V^2 cos(gamma) / (g |tan mu|). At alpha 7 deg k (CL CL) and (k CL) CL give sinks a bit apart, so
+    # a copy of the drag law that multiplies in another order fails here.
+    K, CD0, CdL, CLmin, k = POLAR
+    CL, mu = AIRFRAME.lift_coefficient(alpha_deg * RAD_PER_DEG), bank_deg * RAD_PER_DEG
+    CD = CD0 + CdL * (CL - CLmin) * (CL - CLmin) + k * (CL * CL)
+    assert CD == AIRFRAME.drag_coefficient(CL, 0.0)
+    gamma = -math.atan2(CD, CL * math.cos(mu))
+    V = math.sqrt(K * math.cos(gamma) / (CL * math.cos(mu)))
+    radius = math.inf if bank_deg == 0.0 else V * V * math.cos(gamma) / (G_MPS2 * abs(math.tan(mu)))
+    assert steady_turn(CL, mu, *POLAR) == (V, -V * math.sin(gamma), radius)
+
+
+def test_a_jsbsim_twin_flies_the_polar_of_the_airframe_it_copies_and_a_full_model_is_refused():
+    class Twin:
+        twin_of = "beeler_glider"
+
+    class Full:
+        name = "sgs126"
+        twin_of = None
+
+    assert np.array_equal(OracleConfig().parameters(0.001, Twin()), PARAMETERS)
+    with pytest.raises(ParameterError, match=r"oracle needs a Beeler polar.*sgs126"):
+        OracleConfig().parameters(0.001, Full())
 
 
 @pytest.mark.parametrize("z_m", [50.0, 300.0, 900.0, 1300.0])

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from soarlab import sim
-from soarlab.control.cue_sarsa import polar_airframe
+from soarlab.aircraft.airframes import beeler_airframe_of
 from soarlab.control.ppo_policy import (
     CUE_OBSERVATION_SCALES,
     PolicyConfig,
@@ -48,7 +48,7 @@ def fly_readable(scenario, policy, **config):
         PolicyConfig(**config),
         alpha_policy=flight.learner.alpha_policy,
         control_dt_s=scenario.timing.control_dt_s,
-        span_m=polar_airframe(flight.aircraft.airframe).span_m,
+        span_m=beeler_airframe_of(flight.aircraft.airframe).span_m,
         field=flight.field,
     )
     flight.controller.inner = controller

@@ -32,6 +32,20 @@ def test_the_polar_sink_is_the_turns_drag_over_lift_times_the_airspeed():
     assert polar_sink_mps(V, mu, *POLAR) == pytest.approx(expected, rel=1e-14)
 
 
+@pytest.mark.parametrize(("V_mps", "bank_deg"), [(10.0, 30.0), (12.0, 20.0), (14.0, 45.0), (17.0, 0.0)])
+def test_the_polar_sink_is_the_point_mass_drag_law_to_the_bit(V_mps, bank_deg):
+    # MODELS.md §3 at beta = 0: CD = CD0 + CdL (CL - CLmin)^2 + k (CL^2), the induced term as the point
+    # mass's drag_polar rounds it, at the turn's CL = K / (V^2 cos mu); the sink is V sin(atan2(CD,
+    # CL cos mu)). The first three points are where k (CL CL) and (k CL) CL give sinks a bit apart, so a
+    # copy of the drag law that multiplies in another order fails here.
+    K, CD0, CdL, CLmin, k = POLAR
+    mu = bank_deg * RAD_PER_DEG
+    CL = K / (V_mps * V_mps * math.cos(mu))
+    CD = CD0 + CdL * (CL - CLmin) * (CL - CLmin) + k * (CL * CL)
+    assert CD == AIRFRAME.drag_coefficient(CL, 0.0)
+    assert polar_sink_mps(V_mps, mu, *POLAR) == V_mps * math.sin(math.atan2(CD, CL * math.cos(mu)))
+
+
 @pytest.mark.parametrize("alpha_deg", [2.0, 4.1, 7.0, 10.0])
 @pytest.mark.parametrize("bank_deg", [0.0, 25.0, 45.0, -30.0])
 def test_netto_is_zero_in_a_steady_glide_through_still_air(alpha_deg, bank_deg):
@@ -74,3 +88,5 @@ def test_an_airframe_without_a_beeler_polar_is_refused_by_name():
 
     with pytest.raises(ParameterError, match="sgs126"):
         PolarCoefficients.of(Full())
+    with pytest.raises(ParameterError, match="sgs126"):
+        PolarCoefficients.airframe_of(Full())
