@@ -610,11 +610,6 @@ class NoiseBlock:
         return self.values
 
 
-def noise_block(noise_seed: np.random.SeedSequence, block: int, std_mps: NDArray) -> NDArray[np.float64]:
-    """Noise block ``block`` of a field whose noise seed is ``noise_seed``, whole (``NoiseBlock``)."""
-    return NoiseBlock(noise_seed, block, std_mps).upto(NOISE_BLOCK)
-
-
 RANGE_NAMES: Final = ("vx_mps", "vy_mps", "w_star_mps", "zi_m", "t_off_s", "t_life_s", "xi")
 """``ThermalRanges``' fields in the order a generation draws them (the rows of a range table)."""
 
