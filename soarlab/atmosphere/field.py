@@ -610,8 +610,9 @@ class NoiseBlock:
         return self.values
 
 
-RANGE_NAMES: Final = ("vx_mps", "vy_mps", "w_star_mps", "zi_m", "t_off_s", "t_life_s", "xi")
-"""``ThermalRanges``' fields in the order a generation draws them (the rows of a range table)."""
+RANGE_NAMES: Final = DRAWN[2:-1]
+"""``ThermalRanges``' fields in the order a generation draws them (the rows of a range table): the
+drawn parameters between the birth place and the birth time."""
 
 
 @kernel(inline=True)

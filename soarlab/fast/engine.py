@@ -278,7 +278,7 @@ class _Rollout:
         self.summary_columns = tuple(name for name in SUMMARY_COLUMNS if name in self.columns)
         self.summary_index = [self.columns.index(name) for name in self.summary_columns]
         self.params = _params(self)
-        self.scripted_lanes = _scripted_lanes(self.field)
+        self.scripted_lanes = lane_rows(self.field.scripted)  # one lane each, one generation
         self._seed_streams(scenario)
         self.out_dir = out_dir
         self.writers = None if out_dir is None else _open_run_dir(self, out_dir)
@@ -312,11 +312,7 @@ class _Rollout:
         asked with the roll-out's own seeds, so a sibling's draws are its own."""
         self.noise_seed: np.random.SeedSequence | None = None  # made when the first block is drawn
         t_end_s = scenario.duration_s + _LANE_MARGIN_S
-        slots = (
-            self.field.slot_lanes(t_end_s, entropy_words(scenario.seed, "thermals"))
-            if self.field.n_thermals
-            else np.full((0, 1, len(LANE_COLUMNS)), np.inf)
-        )
+        slots = self.field.slot_lanes(t_end_s, entropy_words(scenario.seed, "thermals"))
         self.lanes = _lane_table(self.scripted_lanes, slots)
         controller = scenario.controller
         self.exploration = compiled_generator(
@@ -632,11 +628,6 @@ def _controller_values(controller: Any, name: str, field: ThermalField | None = 
     if isinstance(controller, Straight):
         return values
     raise ParameterError(f"fast engine: controller {type(controller).__name__} has no kernels here")
-
-
-def _scripted_lanes(field: ThermalField) -> np.ndarray:
-    """The field's scripted thermals as rows (``lanes.lane_rows``): one lane each, one generation."""
-    return lane_rows(field.scripted)
 
 
 def _lane_table(scripted: np.ndarray, slots: np.ndarray) -> np.ndarray:
