@@ -60,7 +60,7 @@ constants), and where this differs:
 - Roll rate: the bank command moves at most ``bank_rate_dps = 20`` deg/s (ArduPilot's roll limits
   are the airframe's tuning, not a soaring parameter).
 
-Five options are not ArduPilot's and are off by default (the defaults fly ArduPilot's configuration
+Six options are not ArduPilot's and are off by default (the defaults fly ArduPilot's configuration
 above, bit for bit as before they existed):
 
 - ``thermal_stall_margin_deg`` (default None: the policy's alpha): in the circle, hold the alpha this
@@ -82,6 +82,13 @@ above, bit for bit as before they existed):
   (``circle_bank_target``) at most the thermalling bank; after a thermal it steers back onto the ring.
   It never meets the arena guard and never crosses the centre. ArduPilot has no counterpart: it flies
   its mission between thermals.
+- ``cruise = "spiral"``: in cruise, fly an Archimedean spiral round the arena's centre (the origin),
+  turning right, by the ring's circle law: its squared radius moves by ``spiral_spacing_m / pi`` per
+  metre flown (``_spiral_radius_m``), so that it sweeps the same area per metre at every radius, out
+  to ``spiral_outer_m`` and back in to ``spiral_inner_m`` (defaults: tracks 80 m apart, about these
+  thermals' outer radius at the start height, between 40 m and 40 m inside the paper's arena); a
+  start, a hand-back of the guard or a thermal's exit puts it at the glider's own radius. Uniform
+  coverage, where the ring sweeps one band.
 - ``cruise_speed = "min_sink"`` (default ``"policy"``: the alpha policy's alpha, best glide): cruise at
   the alpha of the polar's minimum sink (``min_sink_alpha_rad``), moved at ``alpha_rate_dps``; the
   counterpart of ArduPilot's ``SOAR_CRSE_ARSPD`` set to the minimum-sink airspeed, for time aloft
@@ -115,9 +122,9 @@ from soarlab.units import G_MPS2, RAD_PER_DEG
 
 CRUISE, THERMAL = 0, 1
 """Modes (``MEMORY``'s ``mode``)."""
-CRUISES: Final = ("straight", "search", "ring")
-"""``cruise``: wings level on the course the glider has, search legs, or a ring round the arena's centre
-(module docstring)."""
+CRUISES: Final = ("straight", "search", "ring", "spiral")
+"""``cruise``: wings level on the course the glider has, search legs, a ring round the arena's centre, or
+a spiral out and in round it (module docstring)."""
 CRUISE_SPEEDS: Final = ("policy", "min_sink")
 """``cruise_speed``: the alpha policy's alpha (best glide), or the polar's minimum-sink alpha."""
 
@@ -128,24 +135,26 @@ PARAMETERS: Final = (
     "trigger_gain", "polar_K", "polar_CD0", "polar_CdL", "polar_CLmin", "polar_k", "radial_gain",
     "course_gain_per_s", "bank_max_rad", "mccready_mps", "height_margin_m", "thermal_alpha_rad",
     "max_alpha_step_rad", "search", "climb_exit_mps", "cruise_alpha_rad", "ring_radius_m",
+    "spiral_rate_m2_per_m", "spiral_inner_m2", "spiral_outer_m2",
 )  # fmt: skip
 """The entries of the parameter array ``ekf_thermal_act`` takes, in order."""
 (
     E_DT, E_EKF_STEPS, E_VSPEED, E_Q_W, E_Q_XY, E_R, E_P_W, E_P_R, E_P_XY, E_R_INIT, E_R_FLOOR, E_AHEAD,
     E_MIN_THERMAL, E_MIN_CRUISE, E_BANK, E_MAX_STEP, E_TRIGGER_GAIN, E_K, E_CD0, E_CDL, E_CLMIN, E_KIND,
     E_RADIAL_GAIN, E_COURSE_GAIN, E_BANK_MAX, E_MCCREADY, E_HEIGHT_MARGIN, E_THERMAL_ALPHA, E_ALPHA_STEP,
-    E_SEARCH, E_CLIMB_EXIT, E_CRUISE_ALPHA, E_RING,
+    E_SEARCH, E_CLIMB_EXIT, E_CRUISE_ALPHA, E_RING, E_SPIRAL_RATE, E_SPIRAL_IN2, E_SPIRAL_OUT2,
 ) = range(len(PARAMETERS))  # fmt: skip
 
 MEMORY: Final = (
     "mode", "t_mode_start_s", "trigger_mps", "netto_mps", "climb_mps", "z_start_m", "centre_x_m",
     "centre_y_m", "mu_cmd_rad", "countdown", "resync", "thermalability_mps",
     "W", "R", "X", "Y", *(f"P{i}{j}" for i in range(4) for j in range(4)), "alpha_0_rad",
-    "leg", "course_rad", "steering",
+    "leg", "course_rad", "steering", "spiral_r2_m2", "spiral_sign",
 )  # fmt: skip
 """The entries of the memory array: mode and timers, the filters, the bank command, then the EKF's
 state ``[W, R, x, y]`` and its covariance, row by row, then the alpha the alpha policy is to hold,
-the search legs flown, the search course and whether it is held."""
+the search legs flown, the search course and whether it is held, and the spiral's squared radius and
+whether it grows (+1) or shrinks (-1)."""
 (
     M_MODE, M_T_START, M_TRIGGER, M_NETTO, M_CLIMB, M_Z_START, M_CX, M_CY, M_MU_CMD, M_COUNTDOWN, M_RESYNC,
     M_THERMALABILITY,
@@ -153,7 +162,7 @@ the search legs flown, the search course and whether it is held."""
 M_X: Final = 12
 M_P: Final = 16
 M_ALPHA_0: Final = 32
-M_LEG, M_COURSE, M_STEERING = 33, 34, 35
+M_LEG, M_COURSE, M_STEERING, M_SPIRAL_R2, M_SPIRAL_SIGN = 33, 34, 35, 36, 37
 GOLDEN_FRACTION: Final = 0.5 * (math.sqrt(5.0) - 1.0)
 """The search legs' offsets: ``sin(offset)`` of leg ``k`` is ``frac(k GOLDEN_FRACTION)``."""
 N_MEMORY: Final = len(MEMORY)
@@ -162,6 +171,8 @@ PAPER_RING_RADIUS_M: Final = 550.0 / math.sqrt(2.0)
 """The search ring's default radius: the circle round the paper's arena centre (radius 550 m) that
 encloses half its area, the median distance from the centre of the thermals, which are born uniformly
 over the disc."""
+PAPER_ARENA_RADIUS_M: Final = 550.0
+"""The paper's arena radius, which bounds the default spiral."""
 
 
 def min_sink_alpha_rad(airframe: Any) -> float:
@@ -219,6 +230,9 @@ class EkfThermalConfig:
     climb_exit_mps: float = 0.0
     cruise_speed: str = "policy"
     ring_radius_m: float = PAPER_RING_RADIUS_M
+    spiral_spacing_m: float = 80.0
+    spiral_inner_m: float = 40.0
+    spiral_outer_m: float = PAPER_ARENA_RADIUS_M - 40.0
 
     def __post_init__(self) -> None:
         check_finite("vspeed_mps", self.vspeed_mps)
@@ -239,6 +253,13 @@ class EkfThermalConfig:
                 f"cruise_speed: expected one of {', '.join(CRUISE_SPEEDS)}, got {self.cruise_speed!r}"
             )
         check_positive("ring_radius_m", self.ring_radius_m)
+        for name in ("spiral_spacing_m", "spiral_inner_m", "spiral_outer_m"):
+            check_positive(name, getattr(self, name))
+        if not self.spiral_inner_m < self.spiral_outer_m:
+            raise ParameterError(
+                f"spiral_inner_m: must be below spiral_outer_m ({self.spiral_outer_m}), "
+                f"got {self.spiral_inner_m!r}"
+            )
         if self.thermal_stall_margin_deg is not None:
             check_positive("thermal_stall_margin_deg", self.thermal_stall_margin_deg)
         for name in ("distance_ahead_m", "min_thermal_s", "min_cruise_s"):
@@ -309,6 +330,9 @@ class EkfThermalConfig:
             "climb_exit_mps": self.climb_exit_mps,
             "cruise_alpha_rad": cruise_alpha,
             "ring_radius_m": self.ring_radius_m if self.cruise == "ring" else math.nan,
+            "spiral_rate_m2_per_m": self.spiral_spacing_m / math.pi if self.cruise == "spiral" else math.nan,
+            "spiral_inner_m2": self.spiral_inner_m**2,
+            "spiral_outer_m2": self.spiral_outer_m**2,
         }
         return np.array([values[name] for name in PARAMETERS], dtype=np.float64)
 
@@ -484,6 +508,34 @@ def loiter_radius_m(airspeed_mps: float, bank_rad: float) -> float:
     return airspeed_mps * airspeed_mps / (G_MPS2 * math.tan(bank_rad))
 
 
+@kernel(inline=True)
+def _spiral_from_here(m: np.ndarray, prm: np.ndarray, x_m: float, y_m: float) -> None:
+    """Put the spiral's radius where the glider is (within the spiral's bounds), on a start, a hand-back
+    of the guard or a thermal's exit; a first start spirals outwards."""
+    r2 = x_m * x_m + y_m * y_m
+    inner2, outer2 = prm[E_SPIRAL_IN2], prm[E_SPIRAL_OUT2]
+    m[M_SPIRAL_R2] = inner2 if r2 < inner2 else outer2 if r2 > outer2 else r2
+    if m[M_SPIRAL_SIGN] == 0.0:
+        m[M_SPIRAL_SIGN] = 1.0
+
+
+@kernel(inline=True)
+def _spiral_radius_m(m: np.ndarray, prm: np.ndarray, flown_m: float) -> float:
+    """The spiral's radius after ``flown_m`` more metres along it: the squared radius moves by
+    ``spacing / pi`` per metre flown (on an Archimedean spiral of ``spacing`` per turn, ``dr/ds =
+    spacing / (2 pi r)``, so ``d(r^2)/ds = spacing / pi``: it sweeps the same area per metre at every
+    radius), outwards to the outer bound, then inwards to the inner bound, and so on."""
+    r2 = m[M_SPIRAL_R2] + m[M_SPIRAL_SIGN] * prm[E_SPIRAL_RATE] * flown_m
+    if r2 >= prm[E_SPIRAL_OUT2]:
+        r2 = prm[E_SPIRAL_OUT2]
+        m[M_SPIRAL_SIGN] = -1.0
+    elif r2 <= prm[E_SPIRAL_IN2]:
+        r2 = prm[E_SPIRAL_IN2]
+        m[M_SPIRAL_SIGN] = 1.0
+    m[M_SPIRAL_R2] = r2
+    return math.sqrt(r2)
+
+
 @kernel
 def ekf_thermal_act(
     m: np.ndarray, prm: np.ndarray, t_s: float, x_m: float, y_m: float, z_m: float, chi_rad: float,
@@ -504,6 +556,7 @@ def ekf_thermal_act(
         m[M_TRIGGER] = netto
         m[M_MU_CMD] = mu_rad
         m[M_ALPHA_0] = alpha_glide_rad
+        _spiral_from_here(m, prm, x_m, y_m)
         if prm[E_SEARCH] != 0.0:  # a new search leg, offset from the course now (the centre's bearing)
             u = m[M_LEG] * GOLDEN_FRACTION
             m[M_COURSE] = wrap_angle_rad(chi_rad + math.asin(u - math.floor(u)))
@@ -542,6 +595,11 @@ def ekf_thermal_act(
                 x_m, y_m, chi_rad, airspeed_mps, 0.0, 0.0, prm[E_RING], 1.0, prm[E_RADIAL_GAIN],
                 prm[E_COURSE_GAIN], bank,
             )  # fmt: skip
+        elif not math.isnan(prm[E_SPIRAL_RATE]):  # the spiral round the arena's centre, turning right
+            target = circle_bank_target(
+                x_m, y_m, chi_rad, airspeed_mps, 0.0, 0.0, _spiral_radius_m(m, prm, airspeed_mps * prm[E_DT]),
+                1.0, prm[E_RADIAL_GAIN], prm[E_COURSE_GAIN], bank,
+            )  # fmt: skip
     if m[M_MODE] == THERMAL:
         dt = prm[E_DT]
         tau = 3.0 * radius / airspeed_mps  # ArduPilot's 1 / (3 tau_circle) Hz low-pass, as a time constant
@@ -565,6 +623,7 @@ def ekf_thermal_act(
         ):
             m[M_MODE] = CRUISE
             m[M_T_START] = t_s
+            _spiral_from_here(m, prm, x_m, y_m)
         else:
             target = circle_bank_target(
                 x_m, y_m, chi_rad, airspeed_mps, m[M_CX], m[M_CY], radius, 1.0, prm[E_RADIAL_GAIN],

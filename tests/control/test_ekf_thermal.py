@@ -16,6 +16,8 @@ from soarlab.control.ekf_thermal import (
     M_COURSE,
     M_MODE,
     M_RESYNC,
+    M_SPIRAL_R2,
+    M_SPIRAL_SIGN,
     M_X,
     PAPER_RING_RADIUS_M,
     PARAMETERS,
@@ -155,9 +157,10 @@ def test_the_parameters_carry_ardupilots_noise_as_variances_and_the_rates_per_pe
     ("key", "value"),
     [
         ("r_mps", 0.0), ("thermal_bank_deg", 85.0), ("min_cruise_s", -1.0), ("height_margin_m", -1.0),
-        ("thermal_stall_margin_deg", 0.0), ("alpha_rate_dps", -1.0), ("cruise", "spiral"),
+        ("thermal_stall_margin_deg", 0.0), ("alpha_rate_dps", -1.0), ("cruise", "zigzag"),
         ("climb_exit_mps", math.inf), ("climb_exit_mps", "-inf"), ("cruise_speed", "fast"),
-        ("ring_radius_m", 0.0), ("ring_radius_m", math.nan),
+        ("ring_radius_m", 0.0), ("ring_radius_m", math.nan), ("spiral_spacing_m", 0.0),
+        ("spiral_inner_m", -1.0), ("spiral_outer_m", math.inf),
     ],
 )  # fmt: skip
 def test_a_bad_parameter_is_named(key, value):
@@ -276,3 +279,41 @@ def test_on_the_search_ring_it_banks_the_rings_coordinated_turn(ring_m):
     for k in range(1, 401):
         mu = far.act(make_state(0.01 * k, x_m=1.0, V_mps=V, chi_rad=math.pi)).mu_rad
     assert mu == pytest.approx(-30.0 * RAD_PER_DEG)
+
+
+def test_the_search_spiral_sweeps_its_spacing_per_turn_out_to_its_bound_and_back():
+    # An Archimedean spiral of spacing s per turn has dr/ds = s / (2 pi r), so r^2 grows by s / pi per
+    # metre flown: 80 m spacing at 15 m/s, 0.01 s periods, adds 80 * 0.15 / pi = 3.8197 m^2 a period.
+    spacing, V, dt = 80.0, 15.0, 0.01
+    controller = _controller(cruise="spiral", spiral_spacing_m=spacing, spiral_inner_m=40.0,
+                             spiral_outer_m=60.0)  # fmt: skip
+    m = controller.memory
+    controller.reset(make_state(x_m=30.0, y_m=40.0, V_mps=V, chi_rad=0.0))  # 50 m out: within bounds
+    assert m[M_SPIRAL_R2] == pytest.approx(50.0**2 + spacing * V * dt / math.pi, rel=1e-15)
+    assert m[M_SPIRAL_SIGN] == 1.0  # a first start spirals outwards
+    r2 = [m[M_SPIRAL_R2]]
+    for k in range(1, 400):
+        controller.act(make_state(k * dt, x_m=30.0, y_m=40.0, V_mps=V, chi_rad=0.0))
+        r2.append(m[M_SPIRAL_R2])
+    steps = np.diff(r2)
+    per_period = spacing * V * dt / math.pi
+    # Out to 60 m (3600 m^2), then in: every step +-s V dt / pi but the one that stops at the bound.
+    outward = math.floor((60.0**2 - r2[0]) / per_period)
+    np.testing.assert_allclose(steps[:outward], per_period, rtol=1e-9)
+    assert max(r2) == 60.0**2 and r2[outward + 1] == 60.0**2 and m[M_SPIRAL_SIGN] == -1.0
+    assert 0.0 < steps[outward] < per_period
+    np.testing.assert_allclose(steps[outward + 1 : outward + 100], -per_period, rtol=1e-9)
+    # A hand-back of the guard puts the spiral where the glider is, clamped to the bounds: 10 m out is
+    # inside the 40 m bound, and the inward sweep it was on turns outwards there.
+    assert m[M_SPIRAL_SIGN] == -1.0
+    controller.pause()
+    controller.act(make_state(4.0, x_m=10.0, V_mps=V))
+    assert m[M_SPIRAL_R2] == 40.0**2 and m[M_SPIRAL_SIGN] == 1.0
+    # On its circle it banks the coordinated turn of the spiral's radius there: with the radius held
+    # (spacing tiny), atan(V^2 / (g r)) on the 45 m circle, along its right-hand tangent.
+    held = _controller(cruise="spiral", spiral_spacing_m=1e-12, spiral_inner_m=40.0, spiral_outer_m=60.0)
+    x, y, chi = 45.0 * math.cos(0.3), 45.0 * math.sin(0.3), 0.3 + 0.5 * math.pi
+    held.reset(make_state(x_m=x, y_m=y, V_mps=V, chi_rad=chi))
+    for k in range(1, 201):
+        mu = held.act(make_state(0.01 * k, x_m=x, y_m=y, V_mps=V, chi_rad=chi)).mu_rad
+    assert mu == pytest.approx(math.atan(V * V / (G_MPS2 * 45.0)), rel=1e-9)

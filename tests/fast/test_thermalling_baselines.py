@@ -35,6 +35,12 @@ CASES = {
         "cruise_speed: min_sink, cruise: ring, ring_radius_m: 80}}",
         "duration_s=90",
     ),
+    # The search spiral (small, as the ring above), out and in between 40 and 120 m.
+    "ekf_thermal_spiral": (
+        "controller={type: ekf_thermal, params: {thermal_stall_margin_deg: 4, vspeed_mps: 0.35, "
+        "cruise: spiral, spiral_inner_m: 40, spiral_outer_m: 120}}",
+        "duration_s=90",
+    ),
 }
 
 
