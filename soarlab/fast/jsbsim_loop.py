@@ -93,20 +93,17 @@ GEN, TRAJ_N, THETA_N, THERM_N, INTS = range(len(FLOAT_PARTS), len(FLOAT_PARTS) +
 
 @njit(cache=True, inline="always")
 def _v1(buf, ib, part: int):
-    o = ib[4 * part]
-    return buf[o : o + ib[4 * part + 1]]
+    return fk.borrowed_block(buf, ib[4 * part], (ib[4 * part + 1],))
 
 
 @njit(cache=True, inline="always")
 def _v2(buf, ib, part: int):
-    o, n0, n1 = ib[4 * part], ib[4 * part + 1], ib[4 * part + 2]
-    return buf[o : o + n0 * n1].reshape((n0, n1))
+    return fk.borrowed_block(buf, ib[4 * part], (ib[4 * part + 1], ib[4 * part + 2]))
 
 
 @njit(cache=True, inline="always")
 def _v3(buf, ib, part: int):
-    o, n0, n1, n2 = ib[4 * part], ib[4 * part + 1], ib[4 * part + 2], ib[4 * part + 3]
-    return buf[o : o + n0 * n1 * n2].reshape((n0, n1, n2))
+    return fk.borrowed_block(buf, ib[4 * part], (ib[4 * part + 1], ib[4 * part + 2], ib[4 * part + 3]))
 
 
 @njit(cache=True, inline="always")

@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 from numba import njit, prange, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 from soarlab._numba import drop_stale_cache
@@ -149,6 +150,42 @@ def _borrowed(typingctx, array):
         return view._getvalue()
 
     return array(array), codegen
+
+
+@intrinsic
+def borrowed_block(typingctx, buf, offset, shape):
+    """``buf[offset : offset + prod(shape)].reshape(shape)`` of a contiguous 1-D ``buf``, as a view
+    without a reference count (as ``_borrowed``) and without numba's reshape, which calls a C helper: a
+    roll-out's arrays laid end to end in one buffer (``fast.jsbsim_loop``), taken apart at every step.
+    The caller vouches that the block lies within ``buf`` and that ``buf`` outlives the view."""
+    if not (isinstance(buf, types.Array) and buf.ndim == 1 and buf.layout == "C"):
+        return None
+    if not (isinstance(offset, types.Integer) and isinstance(shape, types.UniTuple)):
+        return None
+    if not isinstance(shape.dtype, types.Integer):
+        return None
+    block = types.Array(buf.dtype, shape.count, "C")
+
+    def codegen(context, builder, signature, args):
+        source = context.make_array(signature.args[0])(context, builder, value=args[0])
+        start = context.cast(builder, args[1], signature.args[1], types.intp)
+        sizes = [
+            context.cast(builder, size, shape.dtype, types.intp)
+            for size in cgutils.unpack_tuple(builder, args[2], shape.count)
+        ]
+        itemsize = context.get_constant(types.intp, context.get_abi_sizeof(context.get_data_type(buf.dtype)))
+        strides, stride = [], itemsize
+        for size in reversed(sizes):
+            strides.insert(0, stride)
+            stride = builder.mul(stride, size)
+        view = context.make_array(block)(context, builder)
+        context.populate_array(
+            view, data=builder.gep(source.data, [start]), shape=sizes, strides=strides, itemsize=itemsize,
+            meminfo=None,
+        )  # fmt: skip
+        return view._getvalue()
+
+    return block(buf, offset, shape), codegen
 
 
 # ---------------------------------------------------------------------------------------------------
