@@ -126,3 +126,33 @@ def test_a_flight_whose_learner_fails_logs_the_same_last_state(lab, tmp_path):
     traj = runs.read_trajectory(tmp_path / "reference")
     assert 2 <= len(traj) == len(result.trajectory) < 20
     assert max(lab.deviations(traj, result.trajectory).values()) == 0.0
+
+
+def test_the_buffer_views_are_the_flat_buffers_blocks_and_write_through():
+    """``_v1``-``_v3`` take a part out of a flat buffer by its header entry (offset, shape) without
+    numba's reshape: each must be exactly ``buf[o : o + n].reshape(shape)``, share its memory, and
+    leave the buffer's own reference count alone (a borrowed view owns nothing)."""
+    import sys
+
+    import numpy as np
+    from numba import njit
+
+    buf = np.arange(100.0)
+    ib = np.array([7, 5, 0, 0, 20, 3, 4, 0, 40, 2, 3, 4], dtype=np.int64)
+
+    @njit
+    def views(buf, ib):
+        a, b, c = jsbsim_loop._v1(buf, ib, 0), jsbsim_loop._v2(buf, ib, 1), jsbsim_loop._v3(buf, ib, 2)
+        c[1, 2, 3] = -1.0
+        return a.copy(), b.copy(), c.copy()
+
+    count = sys.getrefcount(buf)
+    one, two, three = views(buf, ib)
+    assert sys.getrefcount(buf) == count
+    np.testing.assert_array_equal(one, np.arange(7.0, 12.0))
+    np.testing.assert_array_equal(two, np.arange(20.0, 32.0).reshape(3, 4))
+    expected = np.arange(40.0, 64.0).reshape(2, 3, 4)
+    expected[1, 2, 3] = -1.0
+    np.testing.assert_array_equal(three, expected)
+    assert buf[40 + 1 * 12 + 2 * 4 + 3] == -1.0  # the write went to the buffer itself
+    assert np.count_nonzero(buf != np.where(np.arange(100) == 63, -1.0, np.arange(100.0))) == 0
