@@ -49,11 +49,7 @@ def jsbsim_split(steps: int) -> None:
 
     def timed_loop(aircraft, params, st, fb, ib, nodes, go, wind, surfaces, drain, feed) -> None:
         """``jsbsim_loop._native_loop`` with a timer around each of its two calls."""
-        node = aircraft.loop_handles().nodes
-        for name, value in zip(("wind_north", "wind_east", "wind_down"), wind, strict=True):
-            node[name].set_double_value(value)
-        for name, value in zip(("elevator", "aileron", "rudder"), surfaces, strict=True):
-            node[name].set_double_value(value)
+        jsbsim_loop.inject_first(aircraft, wind, surfaces)
         run = aircraft.fdm.run
         compiled_step = entry_point(jsbsim_loop.step, params, st, fb, ib, nodes)
         in_run = in_step = empty = n = 0

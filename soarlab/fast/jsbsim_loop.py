@@ -438,15 +438,21 @@ def _nodes(aircraft) -> tuple[np.ndarray | None, str | None]:
     return native.addresses([*reads, *writes, *housekeeping, gradient, *contacts])
 
 
-def _native_loop(aircraft, params, st, fb, ib, nodes, go, wind, surfaces, drain, feed) -> None:
-    """JSBSim's steps from Python, everything between them one compiled ``step`` call."""
-    from soarlab.errors import BackendError
-
+def inject_first(aircraft, wind, surfaces) -> None:
+    """The first JSBSim step's wind (ft/s north, east, down) and surfaces, through the wrapper: the
+    compiled step writes those of every later one."""
     node = aircraft.loop_handles().nodes
     for name, value in zip(("wind_north", "wind_east", "wind_down"), wind, strict=True):
         node[name].set_double_value(value)
     for name, value in zip(("elevator", "aileron", "rudder"), surfaces, strict=True):
         node[name].set_double_value(value)
+
+
+def _native_loop(aircraft, params, st, fb, ib, nodes, go, wind, surfaces, drain, feed) -> None:
+    """JSBSim's steps from Python, everything between them one compiled ``step`` call."""
+    from soarlab.errors import BackendError
+
+    inject_first(aircraft, wind, surfaces)
     run = aircraft.fdm.run
     compiled_step = entry_point(step, params, st, fb, ib, nodes)
     while go != FLIGHT_DONE:
