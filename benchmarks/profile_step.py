@@ -13,7 +13,8 @@ drifts by more than many changes are worth.
 ``perf-map`` compiles the fast engine afresh (a temporary ``NUMBA_CACHE_DIR``: kernels loaded from
 numba's cache keep no object code to read symbols from), writes ``/tmp/perf-<pid>.map`` naming every
 compiled kernel's machine code, prints ``READY`` and its pid, waits two seconds, then flies a single
-100 s point-mass roll-out repeatedly for ``--seconds``. Sample it from another shell with
+100 s roll-out repeatedly for ``--seconds`` (the point mass, or with ``--backend jsbsim`` the
+JSBSim loop). Sample it from another shell with
 
     perf record -p PID -F 4000 -o perf.data -- sleep 2 && perf report -i perf.data --sort sym
 
@@ -121,16 +122,16 @@ def _write_perf_map() -> int:
     return len(symbols)
 
 
-def perf_map(seconds: float) -> None:
+def perf_map(seconds: float, backend: str) -> None:
     import speed
 
     from soarlab import fast
 
-    fast.fly([speed.scenario(0.01)])
+    fast.fly([speed.scenario(0.01, backend=backend)])
     count = _write_perf_map()
     if count == 0:
         raise SystemExit("profile_step: no compiled object code to map (kernels loaded from a cache?)")
-    flown = [speed.scenario(100.0)]
+    flown = [speed.scenario(100.0, backend=backend)]
     print(f"READY pid {os.getpid()}: /tmp/perf-{os.getpid()}.map names {count} symbols", flush=True)
     time.sleep(2.0)
     end = time.perf_counter() + seconds
@@ -138,7 +139,7 @@ def perf_map(seconds: float) -> None:
     while time.perf_counter() < end:
         fast.fly(flown)
         flights += 1
-    print(f"flew {flights} single 100 s roll-outs", flush=True)
+    print(f"flew {flights} single 100 s roll-outs ({backend})", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -148,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     split.add_argument("--steps", type=int, default=20_000, help="JSBSim steps to fly (default 20000)")
     mapped = modes.add_parser("perf-map", help="fly under a perf map of the compiled kernels")
     mapped.add_argument("--seconds", type=float, default=10.0, help="how long to keep flying (default 10)")
+    mapped.add_argument("--backend", choices=("pointmass", "jsbsim"), default="pointmass")
     args = parser.parse_args(argv)
     if args.mode == "jsbsim-split":
         if args.steps < 1:
@@ -162,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
                 env = dict(os.environ, NUMBA_CACHE_DIR=cache, SOARLAB_PROFILE_CHILD="1")
                 print("compiling the fast engine afresh (about 2 min)...", flush=True)
                 return subprocess.call([sys.executable, __file__, *sys.argv[1:]], env=env)
-        perf_map(args.seconds)
+        perf_map(args.seconds, args.backend)
     return 0
 
 
