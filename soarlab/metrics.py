@@ -15,6 +15,33 @@ import numpy as np
 CIRCLING_BANK_DEG = 10.0
 
 
+def _mean(values: np.ndarray) -> float:
+    """``float(values.mean())`` of a non-empty array: the same float64 sum (``np.add.reduce``, numpy's
+    pairwise summation) divided by the same count, without ``mean``'s Python wrapper, which costs more
+    than the sum on a short log."""
+    return float(np.add.reduce(values, dtype=np.float64)) / values.size
+
+
+def _nanmean(values: np.ndarray) -> float:
+    """``float(np.nanmean(values))`` of a float array with at least one number: numpy's own recipe, the
+    sum of the values with each NaN replaced by 0, divided by how many are not NaN."""
+    nan = np.isnan(values)
+    return float(np.add.reduce(np.where(nan, 0.0, values))) / int(np.count_nonzero(~nan))
+
+
+def _median_step(steps: np.ndarray) -> float:
+    """``float(np.median(steps))`` of a non-empty array of positive time steps: the middle of the sorted
+    steps, or the mean of the two middle ones, ``(a + b) / 2`` as numpy's ``mean`` of two takes it; NaN
+    if any step is NaN (a NaN sorts last), as ``median`` gives."""
+    ordered = np.sort(steps)
+    if math.isnan(ordered[-1]):
+        return math.nan
+    half = ordered.size // 2
+    if ordered.size % 2:
+        return float(ordered[half])
+    return float((ordered[half - 1] + ordered[half]) / 2.0)
+
+
 def summarise(traj: Any, *, circling_bank_deg: float = CIRCLING_BANK_DEG) -> dict[str, float]:
     """Summary metrics of a trajectory DataFrame (columns as written by ``soarlab.sim``)."""
     if len(traj) == 0:
@@ -26,11 +53,11 @@ def summarise(traj: Any, *, circling_bank_deg: float = CIRCLING_BANK_DEG) -> dic
     beta = np.abs(traj["beta_rad"].to_numpy())
     zdot = traj["zdot_mps"].to_numpy()
     circling = mu >= math.radians(circling_bank_deg)
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    dt = _median_step(np.diff(t)) if len(t) > 1 else 0.0
     guard = traj["guard_active"].to_numpy() > 0.5 if "guard_active" in traj else np.zeros(len(t), bool)
 
     def mean_or_nan(values: np.ndarray) -> float:
-        return float(values.mean()) if values.size else math.nan
+        return _mean(values) if values.size else math.nan
 
     summary = {
         "duration_s": float(t[-1] - t[0]),
@@ -41,14 +68,14 @@ def summarise(traj: Any, *, circling_bank_deg: float = CIRCLING_BANK_DEG) -> dic
         "energy_change_m": float(energy[-1] - energy[0]),
         "mean_sink_mps": float(-(z[-1] - z[0]) / (t[-1] - t[0])) if t[-1] > t[0] else math.nan,
         "time_circling_s": float(circling.sum() * dt),
-        "fraction_circling": float(circling.mean()),
-        "mean_abs_mu_deg": math.degrees(float(mu.mean())),
-        "mean_abs_beta_deg": math.degrees(float(beta.mean())),
+        "fraction_circling": _mean(circling),
+        "mean_abs_mu_deg": math.degrees(_mean(mu)),
+        "mean_abs_beta_deg": math.degrees(_mean(beta)),
         "climb_rate_circling_mps": mean_or_nan(zdot[circling]),
-        "fraction_in_lift": float((traj["wind_up_mps"].to_numpy() > 0.0).mean()),
-        "fraction_guard": float(guard.mean()),
+        "fraction_in_lift": _mean(traj["wind_up_mps"].to_numpy() > 0.0),
+        "fraction_guard": _mean(guard),
     }
     if "reward_mps" in traj:
         rewards = traj["reward_mps"].to_numpy()  # NaN before the first reward (a flight of 0-1 steps)
-        summary["mean_reward_mps"] = math.nan if np.isnan(rewards).all() else float(np.nanmean(rewards))
+        summary["mean_reward_mps"] = math.nan if np.isnan(rewards).all() else _nanmean(rewards)
     return summary
