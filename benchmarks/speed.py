@@ -4,9 +4,14 @@
 
 Every rate is divided by the rate of a bare JSBSim ``fdm.run()`` loop on the repository's Beeler twin
 (``aircraft/beeler_glider``, every JSBSim model on, 1 kHz), taken in the same run, so that the ratios
-hold on any machine; it is timed first and last and the faster timing is used, so that a machine whose
-speed drifts during the run can only lower the ratios. Each rate is the best of ``--repeat`` wall-clock
-timings (this machine may be shared: the load average is printed with the table). The point-mass
+hold on any machine. The bare loop is timed before the first row, between every two rows and after the
+last, and each row is divided by the faster of the two timings beside it: a shared machine's speed
+drifts during a run (this one slows by up to a third after a minute or two of full load), and a row
+then meets the machine's speed of its own minute, while a drift within it can only lower its ratio.
+The table also gives every ratio against the fastest bare timing of the whole run (``x best``), the
+strictest reading, and the bare timings' range, which shows how far the machine drifted. Each rate is
+the best of ``--repeat`` wall-clock timings (this machine may be shared: the load average is printed
+with the table). The point-mass
 measurements all fly the same setting: ``scenarios/long_flight.yaml`` with N = 16 respawning thermals
 (zi 1200-1400 m, so that 16 fit the arena), RK4, the Q-learner under the arena guard, control and
 physics at 1 kHz, default seeds of ``soarlab.batch`` roll-outs (one row flies it without the thermals,
@@ -79,6 +84,8 @@ class Row:
     per_cpu_s: float | None = None
     """The same count per CPU-second of all threads: insensitive to other processes' load."""
     per_cpu_ratio: float | None = None
+    ratio_to_best: float | None = None
+    """The rate over the fastest bare timing of the whole run (``ratio`` is over the timings beside it)."""
 
 
 def scenario(duration_s: float, *overrides: str, backend: str | None = None):
@@ -326,10 +333,8 @@ def main(argv: list[str] | None = None) -> int:
 
     fast.fly([scenario(0.01)])  # load (or compile) the kernels before timing anything
     fast.fly([scenario(0.01), scenario(0.01)])
-    # The reference is timed first and again last, and the faster of the two is kept: a machine that
-    # speeds up or slows down during the run can then only lower the ratios, never flatter them.
     bare = bare_jsbsim(int(100_000 * scale))
-    first = best_rate(bare, repeat)
+    bare_timings = [best_rate(bare, repeat)]  # before the first row, then after each row
     measured: list[tuple[str, float, float, str, str]] = []
     rows: list[Row] = []
 
@@ -339,6 +344,7 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as error:  # e.g. the JSBSim backend, another engineer's work in progress
             rate, cpu_rate, note = math.nan, math.nan, f"failed: {error}"
         measured.append((name, rate, cpu_rate, key, note))
+        bare_timings.append(best_rate(bare, repeat))
 
     add("bare JSBSim fdm.run(), bundled sgs126, 1 kHz", bare_jsbsim(int(50_000 * scale), "sgs126"))
     add("reference loop (soarlab.sim), point mass", reference_loop(5.0 * scale), note="5 s flight")
@@ -370,20 +376,23 @@ def main(argv: list[str] | None = None) -> int:
         reference_loop(2.0 * scale, "jsbsim"),
         note="soarlab.sim, build_aircraft('jsbsim', ...), beeler_glider",
     )
-    last = best_rate(bare, repeat)
-    jsbsim_rate, jsbsim_cpu = max(first[0], last[0]), max(first[1], last[1])
+    best, best_cpu = max(rate for rate, _ in bare_timings), max(cpu for _, cpu in bare_timings)
+    slowest = min(rate for rate, _ in bare_timings)
     rows.append(
-        Row("bare JSBSim fdm.run(), Beeler twin, 1 kHz", jsbsim_rate, "steps/s", 1.0, "", None,
-            f"reference: the faster of the first and last timing ({first[0]:.0f}, {last[0]:.0f})",
-            jsbsim_cpu, 1.0)
+        Row("bare JSBSim fdm.run(), Beeler twin, 1 kHz", best, "steps/s", 1.0, "", None,
+            f"the fastest of {len(bare_timings)} timings, one beside each row ({slowest:.0f} to {best:.0f})",
+            best_cpu, 1.0, 1.0)
     )  # fmt: skip
-    for name, rate, cpu_rate, key, note in measured:
+    for i, (name, rate, cpu_rate, key, note) in enumerate(measured):
         target = TARGETS.get(key)
-        ratio = rate / jsbsim_rate
+        before, after = bare_timings[i], bare_timings[i + 1]
+        reference, reference_cpu = max(before[0], after[0]), max(before[1], after[1])
+        ratio = rate / reference
         met = None if target is None or math.isnan(rate) else ratio >= target
+        beside = f"bare beside it {reference:.0f}"
         rows.append(
-            Row(name, rate, "steps/s", ratio, "" if target is None else f">= {target:g}x", met, note,
-                cpu_rate, cpu_rate / jsbsim_cpu)
+            Row(name, rate, "steps/s", ratio, "" if target is None else f">= {target:g}x", met,
+                f"{note}; {beside}" if note else beside, cpu_rate, cpu_rate / reference_cpu, rate / best)
         )  # fmt: skip
     rows.append(Row("controller decision + update, reference", reference_us, "us", note="ArenaGuard.act"))
     rows.append(Row("controller decision + update, fast", fast_us, "us", note="kernels._guard_act"))
@@ -411,7 +420,7 @@ def print_table(rows: list[Row], load_before, load_after, args) -> None:
     )
     print(
         f"{'measurement':{width}s}  {'value':>10s}  {'unit':7s}  {'x JSBSim':>8s}  {'target':>8s}  met  "
-        f"{'per CPU-s':>10s}  {'x JSBSim':>8s}  note"
+        f"{'x best':>6s}  {'per CPU-s':>10s}  {'x JSBSim':>8s}  note"
     )
     for row in rows:
         value = f"{row.value:10.3f}" if row.unit == "us" else f"{row.value:10.0f}"
@@ -419,8 +428,9 @@ def print_table(rows: list[Row], load_before, load_after, args) -> None:
         met = "" if row.met is None else ("yes" if row.met else "NO")
         cpu = "" if row.per_cpu_s is None else f"{row.per_cpu_s:10.0f}"
         cpu_ratio = "" if row.per_cpu_ratio is None else f"{row.per_cpu_ratio:8.2f}"
+        best = "" if row.ratio_to_best is None else f"{row.ratio_to_best:6.2f}"
         line = f"{row.name:{width}s}  {value}  {row.unit:7s}  {ratio:>8s}  {row.target:>8s}  {met:3s}"
-        print(f"{line}  {cpu:>10s}  {cpu_ratio:>8s}  {row.note}")
+        print(f"{line}  {best:>6s}  {cpu:>10s}  {cpu_ratio:>8s}  {row.note}")
 
 
 if __name__ == "__main__":
