@@ -6,7 +6,7 @@ Every rate is divided by the rate of a bare JSBSim ``fdm.run()`` loop on the rep
 (``aircraft/beeler_glider``, every JSBSim model on, 1 kHz), taken in the same run, so that the ratios
 hold on any machine. The bare loop is timed before the first row, between every two rows and after the
 last, and each row is divided by the faster of the two timings beside it: a shared machine's speed
-drifts during a run (this one slows by up to a third after a minute or two of full load), and a row
+drifts during a run (this one slows by up to half after a minute or two of full load), and a row
 then meets the machine's speed of its own minute, while a drift within it can only lower its ratio.
 The table also gives every ratio against the fastest bare timing of the whole run (``x best``), the
 strictest reading, and the bare timings' range, which shows how far the machine drifted. Each rate is
