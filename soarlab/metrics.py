@@ -23,23 +23,23 @@ def _mean(values: np.ndarray) -> float:
 
 
 def _nanmean(values: np.ndarray) -> float:
-    """``float(np.nanmean(values))`` of a float array with at least one number: numpy's own recipe, the
-    sum of the values with each NaN replaced by 0, divided by how many are not NaN."""
+    """``float(np.nanmean(values))`` of a float array, by numpy's own recipe: the sum of the values with
+    each NaN replaced by 0, divided by how many are not NaN; NaN when none is a number."""
     nan = np.isnan(values)
-    return float(np.add.reduce(np.where(nan, 0.0, values))) / int(np.count_nonzero(~nan))
+    count = values.size - int(np.count_nonzero(nan))
+    return float(np.add.reduce(np.where(nan, 0.0, values))) / count if count else math.nan
 
 
 def _median_step(steps: np.ndarray) -> float:
-    """``float(np.median(steps))`` of a non-empty array of positive time steps: the middle of the sorted
-    steps, or the mean of the two middle ones, ``(a + b) / 2`` as numpy's ``mean`` of two takes it; NaN
-    if any step is NaN (a NaN sorts last), as ``median`` gives."""
-    ordered = np.sort(steps)
-    if math.isnan(ordered[-1]):
+    """``float(np.median(steps))`` of a non-empty array of positive time steps, as numpy takes it: one
+    partition that places the middle one or two and the last, then the middle step, or ``(a + b) / 2``
+    of the two middle ones (numpy's ``mean`` of two); NaN if any step is NaN (a NaN goes last)."""
+    half = steps.size // 2
+    odd = steps.size % 2 == 1
+    part = np.partition(steps, [half, -1] if odd else [half - 1, half, -1])
+    if math.isnan(part[-1]):
         return math.nan
-    half = ordered.size // 2
-    if ordered.size % 2:
-        return float(ordered[half])
-    return float((ordered[half - 1] + ordered[half]) / 2.0)
+    return float(part[half]) if odd else float((part[half - 1] + part[half]) / 2.0)
 
 
 def summarise(traj: Any, *, circling_bank_deg: float = CIRCLING_BANK_DEG) -> dict[str, float]:
@@ -77,5 +77,5 @@ def summarise(traj: Any, *, circling_bank_deg: float = CIRCLING_BANK_DEG) -> dic
     }
     if "reward_mps" in traj:
         rewards = traj["reward_mps"].to_numpy()  # NaN before the first reward (a flight of 0-1 steps)
-        summary["mean_reward_mps"] = math.nan if np.isnan(rewards).all() else _nanmean(rewards)
+        summary["mean_reward_mps"] = _nanmean(rewards)
     return summary

@@ -154,5 +154,6 @@ def test_the_buffer_views_are_the_flat_buffers_blocks_and_write_through():
     expected = np.arange(40.0, 64.0).reshape(2, 3, 4)
     expected[1, 2, 3] = -1.0
     np.testing.assert_array_equal(three, expected)
-    assert buf[40 + 1 * 12 + 2 * 4 + 3] == -1.0  # the write went to the buffer itself
-    assert np.count_nonzero(buf != np.where(np.arange(100) == 63, -1.0, np.arange(100.0))) == 0
+    written = np.arange(100.0)
+    written[40 + 1 * 12 + 2 * 4 + 3] = -1.0  # the write went to the buffer itself, and nowhere else
+    np.testing.assert_array_equal(buf, written)
