@@ -39,8 +39,6 @@ SIN_COEFFICIENTS: Final = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in
 """``-1/3!, 1/5!, ..., 1/17!``: on ``|y| <= pi/4`` the first omitted term is below 2e-19 of ``sin y``."""
 COS_COEFFICIENTS: Final = tuple((-1.0) ** k / math.factorial(2 * k) for k in range(2, 9))
 """``1/4!, -1/6!, ..., 1/16!``: on ``|y| <= pi/4`` the first omitted term is below 3e-18 of ``cos y``."""
-S3, S5, S7, S9, S11, S13, S15, S17 = SIN_COEFFICIENTS
-C4, C6, C8, C10, C12, C14, C16 = COS_COEFFICIENTS
 
 ATAN_HALF_HI: Final = 4.63647609000806093515e-01
 """``atan(1/2)`` rounded; ``ATAN_HALF_LO`` is what the rounding left out."""
@@ -55,7 +53,8 @@ ATAN_T: Final = (
     -3.65315727442169155270e-02, 1.62858201153657823623e-02,
 )  # fmt: skip
 """The Sun/FreeBSD libm's minimax polynomial for ``(t - atan t) / t^3`` in ``t^2``, ``|t| <= 7/16``."""
-T0, T1, T2, T3, T4, T5, T6, T7, T8, T9, T10 = ATAN_T
+ATAN_EVEN: Final = ATAN_T[0::2]
+ATAN_ODD: Final = ATAN_T[1::2]
 PIO2_HI: Final = 1.57079632679489655800e00
 """``pi/2`` rounded; ``PIO2_LO`` is what the rounding left out."""
 PIO2_LO: Final = 6.12323399573676603587e-17
@@ -76,7 +75,6 @@ EXP_RANGE: Final = (-746.0, 710.0)
 """``exp``'s argument is clamped to this range: below, ``e^x`` rounds to 0, above, it overflows."""
 EXPM1_COEFFICIENTS: Final = tuple(1.0 / math.factorial(n) for n in range(2, 17))
 """``1/2!, ..., 1/16!``: on ``|r| <= 1/2`` the first omitted term is below 1e-19 of ``expm1 r``."""
-E2, E3, E4, E5, E6, E7, E8, E9, E10, E11, E12, E13, E14, E15, E16 = EXPM1_COEFFICIENTS
 SERIES_ONLY: Final = 0.5
 """Up to ``|x| = 1/2`` ``expm1`` takes its series without reduction: with ``k = 1`` just above
 ``ln(2)/2``, ``2 expm1(r) + 1`` would cancel a bit."""
@@ -89,7 +87,6 @@ TANH_ONE: Final = 22.0
 LOG_COEFFICIENTS: Final = tuple(2.0 / (2 * k + 1) for k in range(1, 13))
 """``2/3, 2/5, ..., 2/25``: ``ln((1+s)/(1-s)) = 2s + s (2/3 s^2 + 2/5 s^4 + ...)``; for ``|s| <=
 0.1716`` the first omitted term is below 1e-19 of the result."""
-L1, L2, L3, L4, L5, L6, L7, L8, L9, L10, L11, L12 = LOG_COEFFICIENTS
 SQRT2: Final = 1.4142135623730951
 DBL_MAX: Final = 1.7976931348623157e308
 SMALLEST_NORMAL: Final = 2.2250738585072014e-308
@@ -97,6 +94,16 @@ TWO_54: Final = 18014398509481984.0
 """``2^54``: a subnormal times it is normal, and ``log`` subtracts ``54 ln 2`` again."""
 _MANTISSA: Final = (1 << 52) - 1
 _ONE_BITS: Final = 1023 << 52
+
+
+@kernel(inline=True)
+def horner(x: float, coefficients: tuple[float, ...]) -> float:
+    """``c0 + x (c1 + x (c2 + ...))``: a polynomial in Horner's form, one multiply and one add per
+    coefficient, innermost (highest degree) first."""
+    p = coefficients[len(coefficients) - 1]
+    for i in range(len(coefficients) - 2, -1, -1):
+        p = coefficients[i] + x * p
+    return p
 
 
 @kernel(inline=True)
@@ -113,20 +120,9 @@ def sin_cos_reduced(y: float, tail: float) -> tuple[float, float]:
     last, with that subtraction's rounding error put back (as the C library does), so that its largest
     term is rounded once."""
     z = y * y
-    s = S15 + z * S17
-    s = S13 + z * s
-    s = S11 + z * s
-    s = S9 + z * s
-    s = S7 + z * s
-    s = S5 + z * s
-    s = S3 + z * s
+    s = horner(z, SIN_COEFFICIENTS)
     sine = y + (y * z * s + tail * (1.0 - 0.5 * z))
-    c = C14 + z * C16
-    c = C12 + z * c
-    c = C10 + z * c
-    c = C8 + z * c
-    c = C6 + z * c
-    c = C4 + z * c
+    c = horner(z, COS_COEFFICIENTS)
     hz = 0.5 * z
     w = 1.0 - hz
     cosine = w + (((1.0 - w) - hz) + (z * z * c - y * tail))
@@ -187,8 +183,8 @@ def atan_unit(t: float) -> float:
     u = numerator / denominator
     z = u * u
     w = z * z
-    s1 = z * (T0 + w * (T2 + w * (T4 + w * (T6 + w * (T8 + w * T10)))))
-    s2 = w * (T1 + w * (T3 + w * (T5 + w * (T7 + w * T9))))
+    s1 = z * horner(w, ATAN_EVEN)
+    s2 = w * horner(w, ATAN_ODD)
     return hi - ((u * (s1 + s2) - lo) - u)
 
 
@@ -214,20 +210,7 @@ def atan2(y: float, x: float) -> float:
 @kernel(inline=True)
 def expm1_reduced(r: float) -> float:
     """``e^r - 1`` for ``|r| <= 1/2``, by its Taylor series (no cancellation near 0)."""
-    p = E15 + r * E16
-    p = E14 + r * p
-    p = E13 + r * p
-    p = E12 + r * p
-    p = E11 + r * p
-    p = E10 + r * p
-    p = E9 + r * p
-    p = E8 + r * p
-    p = E7 + r * p
-    p = E6 + r * p
-    p = E5 + r * p
-    p = E4 + r * p
-    p = E3 + r * p
-    p = E2 + r * p
+    p = horner(r, EXPM1_COEFFICIENTS)
     return r + r * r * p
 
 
@@ -296,17 +279,7 @@ def log(x: float) -> float:
     f = m - 1.0
     s = f / (2.0 + f)
     z = s * s
-    r = L11 + z * L12
-    r = L10 + z * r
-    r = L9 + z * r
-    r = L8 + z * r
-    r = L7 + z * r
-    r = L6 + z * r
-    r = L5 + z * r
-    r = L4 + z * r
-    r = L3 + z * r
-    r = L2 + z * r
-    r = L1 + z * r
+    r = horner(z, LOG_COEFFICIENTS)
     r = z * r
     hfsq = 0.5 * f * f
     k = float(e)

@@ -171,6 +171,14 @@ def test_the_reductions_constants_are_the_splits_they_claim():
     assert em.REDUCE_LIMIT == 2.0**19 * float(half_pi)
 
 
+def test_horner_evaluates_the_polynomial_innermost_first():
+    # 1 + 2 (2 + 2 * 3) = 17; a single coefficient is itself
+    assert em.horner(2.0, (1.0, 2.0, 3.0)) == 17.0
+    assert em.horner(5.0, (4.0,)) == 4.0
+    # the rounding order is Horner's: 0.1 + 3 (0.2 + 3 * 0.3), rounded step by step
+    assert em.horner(3.0, (0.1, 0.2, 0.3)) == 0.1 + 3.0 * (0.2 + 3.0 * 0.3)
+
+
 def test_the_series_coefficients_are_the_taylor_coefficients():
     assert em.SIN_COEFFICIENTS == tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
     assert em.COS_COEFFICIENTS == tuple((-1.0) ** k / math.factorial(2 * k) for k in range(2, 9))
