@@ -121,7 +121,9 @@ def vectorised(loop: Callable) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+        description="Time each elementary function from the C library and as a lane-form kernel "
+        "(soarlab.numerics.elementary), in a compiled loop over a contiguous array and one call at a "
+        "time, and say whether the kernel's loop came out as vector code.",
     )
     parser.add_argument("--n", type=int, default=1_000_000, help="arguments per loop (default 1000000)")
     parser.add_argument("--repeat", type=int, default=5, help="timings per loop, the best kept (default 5)")

@@ -10,21 +10,33 @@ maths library). ``benchmarks/elementary.py`` measures both. Called one at a time
 faster than the C library's (a polynomial's chain of dependent operations is as long as a table
 lookup's); only lanes make them pay.
 
-The polynomials are Taylor series (coefficients ``1/n!`` and ``2/(2k+1)``), taken to a degree whose
-first omitted term is below 1e-17 of the result on the reduced range, except ``atan``'s, which are the
-Sun/FreeBSD libm's minimax coefficients for ``|t| <= 7/16``. The reductions split ``pi/2`` and ``ln 2``
-into parts whose products with a small integer are exact (that libm's split). Every result lies within
-a few units in the last place of the exact value (``tests/numerics/test_elementary.py`` bounds each
-against a 40-digit reference), but is not always the C library's nearest float. With no library call,
-a kernel gives the same bits compiled and as plain Python (``SOARLAB_PURE_PYTHON``).
+The polynomials are Taylor series (of ``sin``, ``cos``, ``expm1``, ``tanh`` and ``atanh``), taken to a
+degree whose first omitted term is below 1e-17 of the result on the reduced range, except ``atan``'s,
+which are the Sun/FreeBSD libm's minimax coefficients for ``|t| <= 7/16``. The reductions split ``pi/2``
+and ``ln 2`` into parts whose products with a small integer are exact (that libm's split). Every result
+but ``pow_positive``'s lies within 2 units in the last place of the exact value, and ``pow_positive``
+within the bound its docstring derives (``tests/numerics/test_elementary.py`` checks both against a
+40-digit reference), but a result is not always the C library's nearest float. With no library call, a
+kernel gives the same bits compiled and as plain Python (``SOARLAB_PURE_PYTHON``).
 """
 
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 from typing import Final
 
 from soarlab.numerics import float_bits, float_from_bits, kernel
+
+
+def tanh_series(n: int) -> tuple[float, ...]:
+    """The first ``n`` coefficients ``a_k`` of ``tanh x = sum a_k x^(2k+1)``, rounded from exact
+    fractions: ``tanh' = 1 - tanh^2`` gives ``a_0 = 1`` and ``(2k+1) a_k = -sum_{i+j=k-1} a_i a_j``."""
+    exact = [Fraction(1)]
+    for k in range(1, n):
+        exact.append(-sum(exact[i] * exact[k - 1 - i] for i in range(k)) / (2 * k + 1))
+    return tuple(float(c) for c in exact)
+
 
 TWO_OVER_PI: Final = 0.6366197723675814
 """``2/pi`` rounded: it only picks the quadrant, so its rounding costs nothing."""
@@ -33,7 +45,9 @@ PIO2_1: Final = 1.57079632673412561417e00
 PIO2_2: Final = 6.07710050630396597660e-11
 """The next 33 bits of ``pi/2``."""
 PIO2_3: Final = 2.02226624871116645580e-21
-"""The next 33 bits of ``pi/2``: ``PIO2_1 + PIO2_2 + PIO2_3`` is ``pi/2`` within 1e-31."""
+"""The next 33 bits of ``pi/2``."""
+PIO2_3T: Final = 8.47842766036889956997e-32
+"""The rest of ``pi/2``, rounded: ``PIO2_1 + PIO2_2 + PIO2_3 + PIO2_3T`` is ``pi/2`` within 1e-47."""
 
 SIN_COEFFICIENTS: Final = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
 """``-1/3!, 1/5!, ..., 1/17!``: on ``|y| <= pi/4`` the first omitted term is below 2e-19 of ``sin y``."""
@@ -81,6 +95,14 @@ SERIES_ONLY: Final = 0.5
 EXPM1_RANGE: Final = (-40.0, 44.0)
 """Where ``expm1`` rescales its series itself; below, ``e^x - 1`` rounds to -1, above, it is
 ``exp(x) - 1``."""
+TANH_SERIES: Final = 0.55
+"""Up to ``|x| = 0.55`` ``tanh`` takes its Taylor series; beyond, ``1 - 2 / (expm1(2|x|) + 2)``."""
+TANH_COEFFICIENTS: Final = tanh_series(20)[1:]
+"""``-1/3, 2/15, -17/315, ...``: the series' coefficients after the first, in powers of ``x^2``; at
+``|x| = 0.55`` the first omitted term is below 1e-18 of ``tanh x``."""
+TANH_LOW: Final = TANH_COEFFICIENTS[:10]
+TANH_HIGH: Final = TANH_COEFFICIENTS[10:]
+"""``TANH_COEFFICIENTS`` in two parts, for ``horner_from``."""
 TANH_ONE: Final = 22.0
 """Beyond ``|x| = 22``, ``tanh x`` rounds to +-1 (``1 - tanh 22 < 2e-19``)."""
 
@@ -97,13 +119,20 @@ _ONE_BITS: Final = 1023 << 52
 
 
 @kernel(inline=True)
-def horner(x: float, coefficients: tuple[float, ...]) -> float:
-    """``c0 + x (c1 + x (c2 + ...))``: a polynomial in Horner's form, one multiply and one add per
-    coefficient, innermost (highest degree) first."""
-    p = coefficients[len(coefficients) - 1]
-    for i in range(len(coefficients) - 2, -1, -1):
+def horner_from(x: float, coefficients: tuple[float, ...], p: float) -> float:
+    """``c0 + x (c1 + x (... + x p))``: Horner's form continued from the accumulated value ``p`` of the
+    higher terms, one multiply and one add per coefficient. A loop over a tuple of 15 coefficients is
+    unrolled and vectorises with numba 0.68, one over 19 was not, so a longer series is taken in two
+    parts (``tanh``)."""
+    for i in range(len(coefficients) - 1, -1, -1):
         p = coefficients[i] + x * p
     return p
+
+
+@kernel(inline=True)
+def horner(x: float, coefficients: tuple[float, ...]) -> float:
+    """``c0 + x (c1 + x (c2 + ...))``, at least two coefficients: Horner's form, highest degree first."""
+    return horner_from(x, coefficients[:-1], coefficients[-1])
 
 
 @kernel(inline=True)
@@ -131,11 +160,12 @@ def sin_cos_reduced(y: float, tail: float) -> tuple[float, float]:
 
 @kernel(inline=True)
 def sin_cos(x: float) -> tuple[float, float]:
-    """``(sin x, cos x)``: ``x = n pi/2 + y`` with ``n`` the integer nearest ``2x/pi``; ``y = x - n
-    PIO2_1 - n PIO2_2 - n PIO2_3`` (the first two products exact) is kept as a float and the rounding
-    errors of its two subtractions (each exact by Fast2Sum), so that ``sin_cos_reduced`` sees it to
-    twice the precision; then the quadrant ``n mod 4`` swaps and signs the two. NaN for a NaN, an
-    infinity, or ``|x| > REDUCE_LIMIT``; ``sin`` of a zero keeps its sign."""
+    """``(sin x, cos x)``: ``x = n pi/2 + y`` with ``n`` the integer nearest ``2x/pi``; ``y = x - n PIO2_1
+    - n PIO2_2 - n PIO2_3 - n PIO2_3T`` (the first two products exact) is kept as a float and a
+    tail: the rounding errors of its two subtractions (each exact by Fast2Sum) less ``n PIO2_3T``, so
+    that ``sin_cos_reduced`` sees it to about twice the precision, near multiples of ``pi/2``
+    too; then the quadrant ``n mod 4`` swaps and signs the two. NaN for a NaN, an infinity, or ``|x|
+    > REDUCE_LIMIT``; ``sin`` of a zero keeps its sign."""
     inside = abs(x) <= REDUCE_LIMIT
     xr = x if inside else 0.0
     n = math.floor(xr * TWO_OVER_PI + 0.5)
@@ -144,7 +174,7 @@ def sin_cos(x: float) -> tuple[float, float]:
     y2 = y1 - w2
     w3 = n * PIO2_3
     y = y2 - w3
-    tail = ((y1 - y2) - w2) + ((y2 - y) - w3)
+    tail = (((y1 - y2) - w2) + ((y2 - y) - w3)) - n * PIO2_3T
     s, c = sin_cos_reduced(y, tail)
     quadrant = int(n) & 3
     swap = (quadrant & 1) == 1
@@ -251,12 +281,16 @@ def expm1(x: float) -> float:
 
 @kernel(inline=True)
 def tanh(x: float) -> float:
-    """``tanh x = t / (t + 2)`` with ``t = expm1(2 |x|)``, signed as ``x``; ``|x|`` is clamped to 22,
-    where ``t / (t + 2)`` already rounds to 1. NaN gives NaN."""
+    """``tanh x``, signed as ``x``: its Taylor series up to ``|x| = TANH_SERIES``, then ``1 - 2 / (t +
+    2)`` with ``t = expm1(2 |x|)``, where the subtracted part is small, so that its rounding is small
+    against the result (``t / (t + 2)`` near 0 would add up three roundings). ``|x|`` is clamped to
+    22, where the result already rounds to 1. NaN gives NaN."""
     a = abs(x)
     a = TANH_ONE if a > TANH_ONE else a
-    t = expm1(2.0 * a)
-    return math.copysign(t / (t + 2.0), x)
+    z = a * a
+    series = a + a * (z * horner_from(z, TANH_LOW, horner(z, TANH_HIGH)))
+    far = 1.0 - 2.0 / (expm1(2.0 * a) + 2.0)
+    return math.copysign(series if a <= TANH_SERIES else far, x)
 
 
 @kernel(inline=True)
@@ -284,16 +318,18 @@ def log(x: float) -> float:
     hfsq = 0.5 * f * f
     k = float(e)
     value = k * LN2_HI - ((hfsq - (s * (hfsq + r) + k * LN2_LO)) - f)
-    if finite:
-        return value
-    return -math.inf if x == 0.0 else (x if x > 0.0 else math.nan)
+    edge = -math.inf if x == 0.0 else (x if x > 0.0 else math.nan)
+    return value if finite else edge
 
 
 @kernel(inline=True)
 def pow_positive(x: float, y: float) -> float:
-    """``x^y`` for ``x >= 0`` and finite ``y``, as ``exp(y ln x)``. The rounding of ``ln x`` is
+    """``x^y`` for ``x >= 0`` and finite ``y``, as ``exp(y ln x)``; 1 for ``y = 0`` (0^0 and inf^0
+    included, as in C), and +0 for a zero ``x`` and ``y > 0`` (C gives -0 for ``x = -0`` and an odd
+    integer ``y``). The rounding of ``ln x`` is
     multiplied by ``y``: with ``v = y ln x``, the relative error is at most ``5 |v| + 4`` units of
     2^-53 (the product's rounding, ``|v|``; ``ln x``'s 2 ulp times ``y``, up to ``4 |v|``; ``exp``'s 2
     ulp, up to 4). A bound, not the C library's correctly rounded ``pow``: for the Allen bell's
     exponents, at most 43, and results above 1e-300, it is below 1e-12."""
-    return exp(y * log(x))
+    v = exp(y * log(x))
+    return v if y != 0.0 else 1.0
