@@ -13,11 +13,12 @@ lookup's); only lanes make them pay.
 The polynomials are Taylor series (of ``sin``, ``cos``, ``expm1``, ``tanh`` and ``atanh``), taken to a
 degree whose first omitted term is below 1e-17 of the result on the reduced range, except ``atan``'s,
 which are the Sun/FreeBSD libm's minimax coefficients for ``|t| <= 7/16``. The reductions split ``pi/2``
-and ``ln 2`` into parts whose products with a small integer are exact (that libm's split). Every result
-but ``pow_positive``'s lies within 2 units in the last place of the exact value, and ``pow_positive``
-within the bound its docstring derives (``tests/numerics/test_elementary.py`` checks both against a
-40-digit reference), but a result is not always the C library's nearest float. With no library call, a
-kernel gives the same bits compiled and as plain Python (``SOARLAB_PURE_PYTHON``).
+and ``ln 2`` into parts whose products with a small integer are exact (that libm's split). ``sin`` and
+``cos`` lie within 1 unit in the last place of the exact value, the others but ``pow_positive`` within
+2, and ``pow_positive`` within the bound its docstring derives (``tests/numerics/test_elementary.py``
+checks each against a 40-digit reference), but a result is not always the C library's nearest float.
+With no library call, a kernel gives the same bits compiled and as plain Python
+(``SOARLAB_PURE_PYTHON``).
 """
 
 from __future__ import annotations

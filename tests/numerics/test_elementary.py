@@ -1,8 +1,8 @@
-"""soarlab.numerics.elementary: every lane-form function within 2 units in the last place of a 40-digit
-reference (mpmath; ``pow_positive`` within its derived bound), near the reductions' hard cases too (the
-floats nearest multiples of pi/2), the C library's special values, the same bits compiled and as plain
-Python, the constants' splits and series against independent derivations, and vector code for a loop
-over lanes."""
+"""soarlab.numerics.elementary: every lane-form function within its bound of a 40-digit reference (mpmath):
+1 unit in the last place for sin and cos, 2 for the others, ``pow_positive`` its derived one; near the
+reductions' hard cases too (the floats nearest multiples of pi/2), the C library's special values, the
+same bits compiled and as plain Python, the constants' splits and series against independent
+derivations, and vector code for a loop over lanes."""
 
 from __future__ import annotations
 
@@ -26,8 +26,11 @@ from soarlab.numerics import float_bits
 
 mpmath.mp.dps = 40
 ULP_BOUND = 2.0
-"""The module docstring's claim for every function but ``pow_positive``: within 2 units in the last
-place of the exact value."""
+"""The module docstring's claim for every function but ``sin``, ``cos`` and ``pow_positive``: within 2
+units in the last place of the exact value."""
+SIN_COS_ULP_BOUND = 1.0
+"""The module docstring's claim for ``sin`` and ``cos``: within 1 unit in the last place."""
+BOUNDS = {"sin": SIN_COS_ULP_BOUND, "cos": SIN_COS_ULP_BOUND}
 PI_50 = Decimal("3.14159265358979323846264338327950288419716939937510")
 """pi to 50 digits (a reference independent of mpmath, for the reduction's constants)."""
 LN2_50 = Decimal("0.69314718055994530941723212145817656807550013436026")
@@ -68,10 +71,10 @@ ONE_ARGUMENT = {
 
 
 @pytest.mark.parametrize("name", sorted(ONE_ARGUMENT))
-def test_each_function_is_within_two_ulps_of_the_exact_value(name):
+def test_each_function_is_within_its_ulp_bound_of_the_exact_value(name):
     function, exact, arguments = ONE_ARGUMENT[name]
     worst = max(error_ulps(function(x), exact(mpmath.mpf(x))) for x in arguments.tolist())
-    assert worst <= ULP_BOUND, f"{name}: {worst:.3f} ulp"
+    assert worst <= BOUNDS.get(name, ULP_BOUND), f"{name}: {worst:.3f} ulp"
 
 
 def nearest_multiples_of_half_pi(seed: int) -> list[float]:
@@ -87,11 +90,11 @@ def nearest_multiples_of_half_pi(seed: int) -> list[float]:
 
 
 @pytest.mark.parametrize(("function", "exact"), [(em.sin, mpmath.sin), (em.cos, mpmath.cos)])
-def test_sin_and_cos_are_within_two_ulps_next_to_multiples_of_half_pi(function, exact):
+def test_sin_and_cos_are_within_an_ulp_next_to_multiples_of_half_pi(function, exact):
     points = nearest_multiples_of_half_pi(9)
     points += [-x for x in points]
     worst = max(error_ulps(function(x), exact(mpmath.mpf(x))) for x in points)
-    assert worst <= ULP_BOUND
+    assert worst <= SIN_COS_ULP_BOUND
 
 
 def test_atan2_is_within_two_ulps_in_every_octant_and_at_every_scale():
