@@ -211,6 +211,20 @@ def test_cli_run_prints_the_summary_and_writes_figures(tmp_path: Path, capsys):
     assert not np.array_equal(history[0], history[-1])  # it learned: the first row would not do
 
 
+@pytest.mark.parametrize("engine", ["reference", "fast"])
+def test_a_flight_ended_at_its_first_step_gets_its_status_and_no_figures(tmp_path: Path, capsys, engine):
+    """At 0.1 m/s the point mass is below its minimum speed at once: the flight ends at t = 0 with one
+    logged row, too few for a time series. The run still succeeds, says so, and prints its summary."""
+    out = tmp_path / "run"
+    argv = ["run", str(SCENARIOS / "still_air.yaml"), "--out", str(out), "--engine", engine]
+    assert main([*argv, "--set", "initial.V_mps=0.1"]) == 0
+    printed = capsys.readouterr().out
+    assert "figures: none drawn: the flight logged fewer than 2 trajectory rows" in printed
+    assert "ended at t = 0.0 s of 100 s: zero speed" in printed
+    assert len(runs.read_trajectory(out)) == 1
+    assert not (out / "figures").exists()
+
+
 def test_validate_builds_without_writing(tmp_path: Path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["validate", str(SCENARIOS / "long_flight.yaml")]) == 0

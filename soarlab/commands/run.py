@@ -87,14 +87,17 @@ def handle(args: argparse.Namespace) -> int:
 
 
 def draw_run_figures(run_dir, scenario, learner) -> None:
-    """The run's figures (``report.run_figures``), normalised by the learner's own observation scales."""
+    """The run's figures (``report.run_figures``), normalised by the learner's own observation scales,
+    or a line saying why there are none."""
     from soarlab.control.q_learning import QLearningController
-    from soarlab.report.run_figures import write_run_figures
+    from soarlab.report.run_figures import MIN_ROWS, write_run_figures
 
     if isinstance(learner, QLearningController):
-        write_run_figures(run_dir, scenario, scales=learner.config.scales(), reading=learner.reading)
+        drawn = write_run_figures(run_dir, scenario, scales=learner.config.scales(), reading=learner.reading)
     else:
-        write_run_figures(run_dir, scenario)
+        drawn = write_run_figures(run_dir, scenario)
+    if not drawn:
+        print(f"figures: none drawn: the flight logged fewer than {MIN_ROWS} trajectory rows")
 
 
 def format_summary(scenario, s: dict, run_dir) -> str:

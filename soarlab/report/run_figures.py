@@ -10,6 +10,8 @@ from soarlab.control.features import ObservationScales
 from soarlab.report import figures
 from soarlab.scenario.schema import Scenario
 
+MIN_ROWS = 2
+"""The fewest trajectory rows a figure can be drawn from: a time series needs two instants."""
 PAPER_SCALES = ObservationScales()
 """The scales the time series normalise zdot and mu by when the controller observes none of its own."""
 
@@ -19,8 +21,12 @@ def write_run_figures(
 ) -> list[Path]:
     """Draw the run's figures into ``run_dir/figures``. ``scales`` and ``reading`` are the learner's
     (``QLearningController.config.scales()`` and ``.reading``), for the normalised observation and the
-    theta figure's labels; a baseline has neither."""
+    theta figure's labels; a baseline has neither. A flight that ended before its second logged row
+    (a stall or zero speed at the start) has no time series to draw: it gets no figures, and the empty
+    list says so."""
     traj = runs.read_trajectory(run_dir)
+    if len(traj) < MIN_ROWS:
+        return []
     thermals = runs.read_table(run_dir, "thermals")
     out = run_dir / "figures"
     out.mkdir(exist_ok=True)
