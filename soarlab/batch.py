@@ -57,6 +57,9 @@ RESULT: Final = "result.json"
 LOCK: Final = ".batch.lock"
 TABLE_FORMATS: Final = ("parquet", "csv")
 BULKY_TABLES: Final = ("trajectory", "thermals")
+MAX_ROLLOUTS: Final = 100_000
+"""Roll-outs in one batch at most (as in one sweep cell): each is a directory and a table row, and a
+batch plans them all before its first flight."""
 """Per-roll-out logs removed unless ``keep_logs``; the theta log is always kept."""
 SEED_RULE: Final = (
     "roll-out i flies the scenario with seed = SeedSequence(seed, spawn_key=(k, i)).generate_state(1, "
@@ -248,8 +251,10 @@ def run_batch(
     from soarlab import runs
     from soarlab.scenario.load import scenario_to_dict
 
-    if isinstance(n_rollouts, bool) or not isinstance(n_rollouts, int) or n_rollouts < 1:
-        raise ParameterError(f"rollouts: expected a positive integer, got {n_rollouts!r}")
+    if isinstance(n_rollouts, bool) or not isinstance(n_rollouts, int) or not 1 <= n_rollouts <= MAX_ROLLOUTS:
+        raise ParameterError(
+            f"rollouts: expected a positive integer up to {MAX_ROLLOUTS}, got {n_rollouts!r}"
+        )
     if rollout_fn is None:
         rollout_fn = default_rollout_fn(scenario)
     workers = (os.cpu_count() or 1) if workers is None else workers

@@ -244,7 +244,8 @@ def test_a_foreign_directory_is_refused(tmp_path: Path):
     ("key", "value", "message"),
     [
         # "rollouts" and "format" are the command's option names (--rollouts, --format), not run_batch's.
-        ("n_rollouts", 0, "rollouts: expected a positive integer, got 0"),
+        ("n_rollouts", 0, "rollouts: expected a positive integer up to 100000, got 0"),
+        ("n_rollouts", 100_001, "rollouts: expected a positive integer up to 100000, got 100001"),
         ("workers", 0, "workers: expected a positive integer, got 0"),
         ("fmt", "xlsx", "format: expected one of ('parquet', 'csv'), got 'xlsx'"),
     ],

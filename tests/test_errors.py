@@ -52,6 +52,14 @@ def test_a_boolean_aircraft_option_is_an_error_not_one(capsys):
         (["batch", "S", "--rollouts", "0"], "argument --rollouts: expected a positive integer, got 0"),
         (["batch", "S", "--workers", "two"], "argument --workers: expected a positive integer, got 'two'"),
         (["compare", "S", "--rollouts", "-3"], "argument --rollouts: expected a positive integer, got -3"),
+        (
+            ["batch", "S", "--rollouts", "100000000000"],
+            "argument --rollouts: expected at most 100000 roll-outs, got 100000000000",
+        ),
+        (
+            ["convergence", "--rollouts", "100001"],
+            "argument --rollouts: expected at most 100000 roll-outs, got 100001",
+        ),
         (["convergence", "--workers", "0"], "argument --workers: expected a positive integer, got 0"),
         (["sweep", "S", "--max-retries", "-1"], "argument --max-retries: expected an integer >= 0, got -1"),
     ],

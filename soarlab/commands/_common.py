@@ -60,10 +60,20 @@ def worker_count(text: str) -> int:
 non_negative_int = _int_at_least(0, "an integer >= 0")
 
 
+def rollout_count(text: str) -> int:
+    """An argparse ``type`` for ``--rollouts``: a positive integer up to ``batch.MAX_ROLLOUTS``."""
+    from soarlab.batch import MAX_ROLLOUTS
+
+    value = positive_int(text)
+    if value > MAX_ROLLOUTS:
+        raise argparse.ArgumentTypeError(f"expected at most {MAX_ROLLOUTS} roll-outs, got {value}")
+    return value
+
+
 def add_rollout_arguments(parser: argparse.ArgumentParser, default: int, per: str) -> None:
     """``--rollouts`` (``per``: what each count is of) and ``--workers``, as the batch commands take them."""
     parser.add_argument(
-        "--rollouts", type=positive_int, default=default, metavar="N", help=f"roll-outs {per} ({default})"
+        "--rollouts", type=rollout_count, default=default, metavar="N", help=f"roll-outs {per} ({default})"
     )
     parser.add_argument(
         "--workers",
