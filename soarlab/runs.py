@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from soarlab import __version__
-from soarlab.errors import ParameterError, SoarlabError
+from soarlab.errors import ParameterError, SoarlabError, short_text
 
 TABLE_SUFFIX = {"parquet": ".parquet", "csv": ".csv"}
 MANIFEST = "manifest.json"
@@ -267,7 +267,7 @@ def read_table(run_dir: str | Path, name: str = "trajectory"):
     for fmt, suffix in TABLE_SUFFIX.items():
         path = run_dir / f"{name}{suffix}"
         if path.exists():
-            return pd.read_parquet(path) if fmt == "parquet" else pd.read_csv(path)
+            return _read_whole_table(path, fmt)
     stream = run_dir / f"{name}{PARTIAL_SUFFIX['parquet']}"
     if stream.exists():
         import pyarrow as pa
@@ -282,6 +282,23 @@ def read_table(run_dir: str | Path, name: str = "trajectory"):
         text = partial.read_text(encoding="utf-8")
         return pd.read_csv(io.StringIO(text[: text.rfind("\n") + 1]))
     raise SoarlabError(f"{run_dir}: no table {name!r} (looked for {name}.parquet and {name}.csv)")
+
+
+def _read_whole_table(path: Path, fmt: str):
+    """A finished table file, or a SoarlabError naming it when it is not a readable table of its format
+    (a directory, an empty, truncated or foreign file): its reader's own error would name neither."""
+    import pandas as pd
+    import pyarrow as pa
+
+    if not path.is_file():
+        raise SoarlabError(f"{path}: expected a {fmt} table file, found a directory or special file")
+    try:
+        return pd.read_parquet(path) if fmt == "parquet" else pd.read_csv(path)
+    except (pa.ArrowException, OSError, ValueError) as error:  # pandas' parse errors are ValueErrors
+        raise SoarlabError(
+            f"{path}: not a readable {fmt} table, the file is damaged or not soarlab's "
+            f"({type(error).__name__}: {short_text(str(error), 200)})"
+        ) from None
 
 
 def read_trajectory(run_dir: str | Path):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -79,6 +80,34 @@ def test_a_partial_csv_is_read_up_to_its_last_whole_line(tmp_path: Path):
     early = runs.read_trajectory(tmp_path)
     assert 400 <= len(early) <= 450
     assert np.allclose(early.to_numpy(), data[: len(early)], rtol=0.0, atol=0.0)
+
+
+@pytest.mark.parametrize("damage", ["truncated", "foreign bytes", "empty", "a directory", "bad csv bytes"])
+def test_a_damaged_finished_table_is_an_error_naming_the_file(tmp_path: Path, damage: str):
+    """A finished table that its reader cannot read is soarlab's error, naming the file and what was
+    expected, not the reader's own exception."""
+    fmt = "csv" if damage == "bad csv bytes" else "parquet"
+    writer = runs.TableWriter(tmp_path / "trajectory", COLUMNS, fmt=fmt)
+    for row in rows(50):
+        writer.append(row)
+    writer.close()
+    path = tmp_path / f"trajectory.{fmt}"
+    whole = path.read_bytes()
+    if damage == "truncated":
+        path.write_bytes(whole[: len(whole) // 3])
+    elif damage == "foreign bytes":
+        path.write_bytes(bytes(range(256)) * 8)
+    elif damage == "empty":
+        path.write_bytes(b"")
+    elif damage == "a directory":
+        path.unlink()
+        path.mkdir()
+    else:
+        path.write_bytes(b"\xff\xfe\x00garbage\n\x80\x81")
+    expected = "found a directory" if damage == "a directory" else f"not a readable {fmt} table"
+    with pytest.raises(SoarlabError, match=f"{re.escape(str(path))}: .*{expected}") as raised:
+        runs.read_trajectory(tmp_path)
+    assert len(str(raised.value)) < 500
 
 
 KILLED = """
