@@ -215,6 +215,14 @@ def load_flight(
         )
     if len(trajectory) == 0:
         raise SoarlabError(f"{run}: the trajectory has no rows; nothing to export")
+    for column in REQUIRED_COLUMNS:
+        values = trajectory[column].to_numpy(dtype=float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise SoarlabError(
+                f"{run}: the trajectory's {column} is {values[bad[0]]} at row {bad[0]} "
+                f"({bad.size} non-finite row(s)); expected finite values: the file is damaged"
+            )
     scenario = manifest.get("scenario") if isinstance(manifest.get("scenario"), Mapping) else {}
     aircraft = scenario.get("aircraft") if isinstance(scenario.get("aircraft"), Mapping) else {}
     controller = scenario.get("controller") if isinstance(scenario.get("controller"), Mapping) else {}

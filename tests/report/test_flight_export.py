@@ -311,3 +311,25 @@ def test_command_writes_each_format_refuses_to_overwrite_and_names_bad_options(r
     assert main(["export", str(run_dir / "export"), "--format", "kml"]) == 2
     assert "no manifest.json" in capsys.readouterr().err
     assert not Path("x.kml").exists()
+
+
+@pytest.mark.parametrize(("column", "value"), [("t_s", math.nan), ("x_m", math.inf), ("z_m", -math.inf)])
+def test_a_non_finite_logged_value_is_an_error_naming_its_column_and_row(tmp_path, capsys, column, value):
+    """A trajectory the engine wrote is finite (a non-finite state ends the flight first), so a NaN or
+    an infinity means a damaged file: every format refuses it by name, before writing anything."""
+    directory = tmp_path / "damaged"
+    directory.mkdir()
+    columns = helix()
+    columns[column] = columns[column].copy()
+    columns[column][7] = value
+    writer = runs.TableWriter(directory / "trajectory", COLUMNS)
+    for row in zip(*(columns[name] for name in COLUMNS), strict=True):
+        writer.append(row)
+    writer.close()
+    scenario = {"id": "helix", "seed": 3, "backend": "pointmass", "controller": {"type": "fixed_bank"}}
+    runs.atomic_write_json(directory / runs.MANIFEST, runs.manifest(scenario, status="complete"))
+    for fmt in fe.FORMATS:
+        assert main(["export", str(directory), "--format", fmt]) == 2
+        err = capsys.readouterr().err
+        assert f"the trajectory's {column} is {value} at row 7 (1 non-finite row(s))" in err
+        assert not (directory / "export").exists()
