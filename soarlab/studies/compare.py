@@ -32,7 +32,7 @@ import pandas as pd
 
 from soarlab import __version__, runs
 from soarlab.aircraft.registry import backend_names, build_aircraft, default_airframe
-from soarlab.batch import default_rollout_fn, run_batch, shared_workers
+from soarlab.batch import MAX_ROLLOUTS, default_rollout_fn, run_batch, shared_workers
 from soarlab.control.registry import controller_names
 from soarlab.errors import ParameterError, SoarlabError
 from soarlab.flight_analysis import dominant_thermal
@@ -310,6 +310,23 @@ class CompareRun:
     polars: tuple[PolarRecord, ...]
 
 
+def _check_output_dir(out_dir: Path) -> None:
+    """Refuse a directory that holds something else than a comparison (its ``compare.json``): a run, a
+    batch or a person's files would otherwise get batches, polars and a report written in among them."""
+    if not out_dir.exists():
+        return
+    if not out_dir.is_dir():
+        raise SoarlabError(f"--out {out_dir}: not a directory; choose a new or empty directory")
+    if (out_dir / PLAN).exists():
+        return
+    others = sorted(p.name for p in out_dir.iterdir())
+    if others:
+        raise SoarlabError(
+            f"--out {out_dir}: not empty ({', '.join(others[:5])}) and not a soarlab comparison (no "
+            f"{PLAN}); choose another directory"
+        )
+
+
 def run_compare(
     scenario: Scenario,
     out_dir: str | Path,
@@ -334,8 +351,10 @@ def run_compare(
     polar, so that a caller can say what was done while the rest is still flying."""
     from soarlab import sim
 
-    if isinstance(n_rollouts, bool) or not isinstance(n_rollouts, int) or n_rollouts < 1:
-        raise ParameterError(f"rollouts: expected a positive integer, got {n_rollouts!r}")
+    if isinstance(n_rollouts, bool) or not isinstance(n_rollouts, int) or not 1 <= n_rollouts <= MAX_ROLLOUTS:
+        raise ParameterError(
+            f"rollouts: expected a positive integer up to {MAX_ROLLOUTS}, got {n_rollouts!r}"
+        )
     if not backends or not controllers:
         raise ParameterError(
             f"backends, controllers: expected at least one of each, got {backends}, {controllers}"
@@ -354,6 +373,7 @@ def run_compare(
     for spec in backends:
         if spec.backend not in plans:
             raise ParameterError(f"polar_plans: no polar plan for backend {spec.backend!r}")
+    _check_output_dir(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     plan = {
         "soarlab_version": __version__,

@@ -23,7 +23,7 @@ from soarlab import runs, sim
 from soarlab.batch import read_batch, read_batch_manifest, rollout_dir, rollout_seed
 from soarlab.cli import main
 from soarlab.control.registry import controller_names
-from soarlab.errors import ParameterError
+from soarlab.errors import ParameterError, SoarlabError
 from soarlab.polar import FlightSettings
 from soarlab.report import compare
 from soarlab.scenario import load_scenario
@@ -580,6 +580,30 @@ def test_rerun_reports_each_polar_once_as_reused(compared):
         on_polar=lambda record, flown_now: seen.append((record.label, record.path, flown_now)),
     )
     assert seen == [(b, compared / study.POLARS / b / study.POLAR_FILE, False) for b in BACKENDS]
+
+
+@pytest.mark.parametrize("holds", ["a person's report", "a run"])
+def test_a_directory_holding_anything_but_a_comparison_is_refused_untouched(tmp_path, holds):
+    """``--out`` into a directory without ``compare.json`` would write batches, polars and a report in
+    among its files: refused before anything is flown or written, naming what is there."""
+    out = tmp_path / "out"
+    out.mkdir()
+    name = "report.html" if holds == "a person's report" else "manifest.json"
+    (out / name).write_text("mine")
+    with pytest.raises(
+        SoarlabError, match=f"--out {out}: not empty \\({name}\\) and not a soarlab comparison"
+    ):
+        study.run_compare(
+            load_scenario(SCENARIO, TINY),
+            out,
+            backends=study.parse_backends(",".join(BACKENDS)),
+            controllers=CONTROLLERS,
+            n_rollouts=N,
+            workers=1,
+            polar_plans=QUICK_POLARS,
+        )
+    assert [p.name for p in out.iterdir()] == [name]
+    assert (out / name).read_text() == "mine"
 
 
 def test_writing_the_report_loads_nothing_that_flies(compared, tmp_path):
