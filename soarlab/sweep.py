@@ -580,7 +580,10 @@ def check_table_path(path: str | Path, sweep: Sweep | None = None, option: str =
             "(the sweep table is written as Parquet only)"
         )
     runs.check_out_dir(path.parent, option, shown=path)
-    if sweep is None or not path.exists():
+    if sweep is None:
+        return path
+    if not path.exists():
+        _refuse_foreign_companions(path, sweep, option)
         return path
     stored = _stored_identity(path)
     if stored is not None and stored.get("sweep_sha256") == sweep_digest(sweep):
@@ -594,6 +597,25 @@ def check_table_path(path: str | Path, sweep: Sweep | None = None, option: str =
         f"{option} {path}: {what}; expected a new path or this sweep's own table "
         f"({_describe(_identity(sweep))}): choose another {option} or delete the file"
     )
+
+
+def _refuse_foreign_companions(path: Path, sweep: Sweep, option: str) -> None:
+    """A new table's manifest and figure (``<stem>.manifest.json``, ``<stem>.png``) are written beside
+    it: refuse when either already exists and is not this sweep's (its manifest names another sweep, or
+    there is none), since it would be replaced."""
+    manifest = manifest_path(path)
+    try:
+        recorded = json.loads(manifest.read_text(encoding="utf-8")).get("sweep_sha256")
+    except (OSError, ValueError, AttributeError):
+        recorded = None
+    if recorded == sweep_digest(sweep):
+        return  # this sweep's own, left by a run stopped before its table
+    for companion in (manifest, path.with_suffix(".png")):
+        if companion.exists():
+            raise ParameterError(
+                f"{option} {path}: {companion.name} already exists beside it and is not this sweep's "
+                f"(it would be replaced); choose another {option} or move that file"
+            )
 
 
 def _stored_identity(path: Path) -> dict[str, Any] | None:

@@ -202,6 +202,22 @@ def test_sweep_replaces_only_its_own_table(tmp_path, capsys, monkeypatch):
     assert out.read_bytes() == table and foreign.read_bytes() == b"not a sweep table"
 
 
+@pytest.mark.parametrize("companion", ["mine.manifest.json", "mine.png"])
+def test_a_new_sweep_table_refuses_companions_that_are_not_its_own(tmp_path, capsys, no_flying, companion):
+    """The table's manifest and figure are written beside it: a file of those names that this sweep
+    did not write (no manifest naming this sweep) is refused before flying, and kept."""
+    sweep = str(write_sweep(tmp_path / "one.yaml", "0.99"))
+    (tmp_path / companion).write_bytes(b"a person's file\n")
+    out = tmp_path / "mine.parquet"
+    assert main(["sweep", sweep, "--out", str(out)]) == 2
+    assert error_of(capsys, "sweep") == (
+        f"--out {out}: {companion} already exists beside it and is not this sweep's (it would be "
+        "replaced); choose another --out or move that file"
+    )
+    assert (tmp_path / companion).read_bytes() == b"a person's file\n"
+    assert not out.exists()
+
+
 def test_sweep_logs_of_another_sweep_are_not_replaced(tmp_path, capsys, no_flying):
     """Without this sweep's table at --out nothing says the logs directory beside it is this sweep's:
     its roll-outs would replace another sweep's run directories, so it is refused before flying."""
