@@ -521,11 +521,16 @@ def _warm_start_digest(scenario: Scenario) -> str | None:
         raise SoarlabError(f"controller.warm_start: cannot read {path!r} ({error.strerror})") from None
 
 
+def _empty_dir(path: Path) -> bool:
+    return path.name == ROLLOUTS and path.is_dir() and not any(path.iterdir())
+
+
 def _check_resumable(out_dir: Path, resolved: dict[str, Any], warm_digest: str | None) -> None:
     """Refuse a directory that holds something else than a batch of this very scenario."""
     manifest_path = out_dir / BATCH_MANIFEST
     if not manifest_path.exists():
-        others = sorted(p.name for p in out_dir.iterdir() if p.name != LOCK)
+        # what a batch stopped before its first manifest leaves: its lock and an empty rollouts/
+        others = sorted(p.name for p in out_dir.iterdir() if p.name != LOCK and not _empty_dir(p))
         if others:
             raise SoarlabError(
                 f"--out {out_dir}: not empty ({', '.join(others[:5])}) and not a soarlab batch "

@@ -238,6 +238,20 @@ def test_a_foreign_directory_is_refused(tmp_path: Path):
     (tmp_path / "notes.txt").write_text("mine")
     with pytest.raises(SoarlabError, match="not a soarlab batch directory"):
         run_batch(tiny(), tmp_path, 1, workers=1)
+    (tmp_path / "notes.txt").unlink()
+    (tmp_path / "rollouts").mkdir()
+    (tmp_path / "rollouts" / "000").mkdir()  # a roll-out directory, but no manifest: not resumable
+    with pytest.raises(SoarlabError, match=r"not empty \(rollouts\) and not a soarlab batch directory"):
+        run_batch(tiny(), tmp_path, 1, workers=1)
+
+
+def test_a_batch_stopped_before_its_first_manifest_is_flown_afresh(tmp_path: Path):
+    """Ctrl-C between creating ``rollouts/`` and writing the manifest leaves the lock and an empty
+    ``rollouts/``: the same command then flies the batch, as the interruption message promises."""
+    (tmp_path / "rollouts").mkdir()
+    (tmp_path / ".batch.lock").write_text("")
+    result = run_batch(tiny(), tmp_path, 1, workers=1)
+    assert result.table_path.exists() and read_batch_manifest(tmp_path)["status"] == "complete"
 
 
 @pytest.mark.parametrize(
