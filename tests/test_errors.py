@@ -70,3 +70,13 @@ def test_counts_on_the_command_line_are_checked_by_option_name(args, message, ca
         main(args)
     assert exit_info.value.code == 2
     assert capsys.readouterr().err.rstrip().endswith(message)
+
+
+def test_a_dask_scheduler_without_the_dask_executor_is_refused(capsys):
+    """``--scheduler`` alone would be ignored and the sweep flown locally: refused by name, before the
+    sweep file is even read."""
+    assert main(["sweep", "no_such_sweep.yaml", "--scheduler", "tcp://127.0.0.1:8786"]) == 2
+    assert capsys.readouterr().err == (
+        "soarlab sweep: error: --scheduler tcp://127.0.0.1:8786: only used with --executor dask (the "
+        "executor is 'process'); add --executor dask or drop --scheduler\n"
+    )

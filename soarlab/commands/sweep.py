@@ -76,6 +76,11 @@ def handle(args: argparse.Namespace) -> int:
         write_table,
     )
 
+    if args.scheduler is not None and args.executor != "dask":
+        raise ParameterError(
+            f"--scheduler {args.scheduler}: only used with --executor dask (the executor is "
+            f"{args.executor!r}); add --executor dask or drop --scheduler"
+        )
     sweep = load_sweep(args.sweep)
     out = check_table_path(args.out or f"runs/sweep-{Path(args.sweep).stem}.parquet", sweep)
     if args.keep_logs:
