@@ -82,6 +82,24 @@ class SweepFile(BaseModel):
             )
         return self
 
+    @field_validator("grid", mode="before")
+    @classmethod
+    def _grid_shape(cls, grid: Any) -> Any:
+        """The grid's shape, before pydantic's own messages (``expected 1 items``, ``valid list``) would
+        describe it in its terms instead of the sweep file's."""
+        if not isinstance(grid, dict):
+            raise ValueError(
+                f"expected a mapping of dotted scenario keys to lists of values, got {short(grid)}"
+            )
+        if not grid:
+            raise ValueError(
+                "expected at least one dotted scenario key with a list of values, got an empty grid"
+            )
+        for key, values in grid.items():
+            if not isinstance(values, list):
+                raise ValueError(f"grid key {short(key)}: expected a list of values, got {short(values)}")
+        return grid
+
     @field_validator("grid")
     @classmethod
     def _check_grid(cls, grid: dict[str, list[Any]]) -> dict[str, list[Any]]:

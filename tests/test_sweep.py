@@ -159,6 +159,15 @@ def test_bad_grid_key_fails_naming_it_before_flying(tmp_path, capsys):
     with pytest.raises(ScenarioError, match=r"grid: .*non-empty"):
         path.write_text(f"scenario: {STILL_AIR}\ngrid: {{{KEY}: []}}\nseeds: 1\n")
         load_sweep(path)
+    shapes = {
+        "{}": "grid: expected at least one dotted scenario key with a list of values, got an empty grid",
+        f"{{{KEY}: 2}}": f"grid: grid key '{KEY}': expected a list of values, got 2",
+        "[1, 2]": "grid: expected a mapping of dotted scenario keys to lists of values, got [1, 2]",
+    }
+    for grid, message in shapes.items():
+        path.write_text(f"scenario: {STILL_AIR}\ngrid: {grid}\nseeds: 1\n")
+        with pytest.raises(ScenarioError, match=re.escape(message)):
+            load_sweep(path)
 
 
 def test_a_bad_override_in_a_sweep_file_names_the_file_not_the_command_line(tmp_path):
