@@ -80,3 +80,19 @@ def test_a_dask_scheduler_without_the_dask_executor_is_refused(capsys):
         "soarlab sweep: error: --scheduler tcp://127.0.0.1:8786: only used with --executor dask (the "
         "executor is 'process'); add --executor dask or drop --scheduler\n"
     )
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--fraction", "-0.5", "--fraction: must be in (0.0, 1.0], got -0.5"),
+        ("--fraction", "nan", "--fraction: expected a finite number, got nan"),
+        ("--tail-s", "0", "--tail-s: must be > 0, got 0.0"),
+    ],
+)
+def test_convergence_names_its_own_options_in_errors(option, value, message, capsys, tmp_path):
+    """The chain's parameters are checked under the names the user typed, before anything is flown."""
+    out = tmp_path / "chain"
+    assert main(["convergence", option, value, "--out", str(out)]) == 2
+    assert capsys.readouterr().err == f"soarlab convergence: error: {message}\n"
+    assert not out.exists()

@@ -67,8 +67,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     from soarlab.batch import format_summary
     from soarlab.convergence import run_chain
+    from soarlab.errors import check_positive, check_range
     from soarlab.report.model_figures import convergence_plot
 
+    check_positive("--tail-s", args.tail_s)  # named as typed; run_chain checks them again by parameter
+    check_range("--fraction", args.fraction, 0.0, 1.0, low_open=True)
     names = [name.strip() for name in args.scenarios.split(",") if name.strip()]
     result = run_chain(
         names,
