@@ -606,11 +606,17 @@ def check_table_path(path: str | Path, sweep: Sweep | None = None, option: str =
     stored = _stored_identity(path)
     if stored is not None and stored.get("sweep_sha256") == sweep_digest(sweep):
         return path  # this sweep's own table: flying it again gives the same rows
-    what = (
-        "does not record which sweep wrote it (not a soarlab sweep table, or an older one)"
-        if stored is None
-        else f"holds the table of a different sweep ({_describe(stored)})"
-    )
+    if stored is None:
+        what = "does not record which sweep wrote it (not a soarlab sweep table, or an older one)"
+    elif _describe(stored) == _describe(_identity(sweep)):
+        before = str(stored.get("sweep_sha256"))[:12]
+        what = (
+            f"holds the table of a different sweep of the same shape ({_describe(stored)}: another "
+            f"scenario, overrides or grid values; sweep_sha256 {before} stored, "
+            f"{sweep_digest(sweep)[:12]} now)"
+        )
+    else:
+        what = f"holds the table of a different sweep ({_describe(stored)})"
     raise ParameterError(
         f"{option} {path}: {what}; expected a new path or this sweep's own table "
         f"({_describe(_identity(sweep))}): choose another {option} or delete the file"

@@ -189,7 +189,12 @@ def test_sweep_replaces_only_its_own_table(tmp_path, capsys, monkeypatch):
     overridden = tmp_path / "overridden.yaml"
     overridden.write_text(Path(first).read_text().replace("duration_s=1", "duration_s=2"))
     assert main(["sweep", str(overridden), "--out", str(out)]) == 2
-    assert "holds the table of a different sweep" in error_of(capsys, "sweep")
+    message = error_of(capsys, "sweep")
+    assert (
+        f"holds the table of a different sweep of the same shape (grid {KEY}: 1 cell(s) x 1 roll-out(s): "
+        in message
+    )
+    assert "another scenario, overrides or grid values; sweep_sha256 " in message
 
     foreign = tmp_path / "foreign.parquet"
     foreign.write_bytes(b"not a sweep table")
