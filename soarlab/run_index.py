@@ -214,6 +214,11 @@ def format_detail(entry: Entry) -> str:
         f"  written       {entry.written:%Y-%m-%d %H:%M:%S} UTC" if entry.written else "  written       ?",
         f"  soarlab       {_text(m.get('soarlab_version'))}, git {_text(m.get('git_revision'))}",
     ]
+    if not m:
+        name = BATCH_MANIFEST if entry.kind == "batch" else RUN_MANIFEST
+        lines.append(
+            f"  manifest      {name} is unreadable or not a JSON object: the fields above are unknown"
+        )
     if entry.kind == "batch":
         lines.append(f"  roll-outs     {entry.rollouts} finished")
         lines += _batch_metrics(entry.path)

@@ -217,3 +217,19 @@ def test_command_names_a_bad_root_or_run(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["runs", "--last", "0"])
     assert "--last: expected a positive integer, got 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("manifest", [b"{not json", b"[1, 2]", b"\xff\xfe"])
+def test_showing_a_run_with_an_unreadable_manifest_says_so(tmp_path, capsys, manifest):
+    """The index tolerates a broken manifest (one bad directory must not hide the others), so the
+    detail of such a run says why its fields read ``?``."""
+    directory = _run(tmp_path, "broken", _scenario("s", "pointmass", "qlearning", 1), dz=-2.5)
+    (directory / runs.MANIFEST).write_bytes(manifest)
+    assert main(["runs", str(directory)]) == 0
+    shown = capsys.readouterr().out.splitlines()
+    assert shown[1] == "  scenario      ? on ?, controller ?, seed ?, ? s"
+    assert (
+        shown[5]
+        == "  manifest      manifest.json is unreadable or not a JSON object: the fields above are unknown"
+    )
+    assert any(line.startswith("  altitude_change_m") and line.endswith("-2.5") for line in shown)
