@@ -567,17 +567,24 @@ def test_band_is_the_median_and_quartiles_of_the_rollouts_present():
 # -- the study and its report -------------------------------------------------------------------------
 
 
-def test_rerun_reports_each_polar_once_as_reused(compared):
-    seen = []
-    study.run_compare(
+def fly_tiny_comparison(out: Path, **extra):
+    """``run_compare`` of the tiny setting (both backends, the controllers, N roll-outs, quick polars)."""
+    return study.run_compare(
         load_scenario(SCENARIO, TINY),
-        compared,
+        out,
         backends=study.parse_backends(",".join(BACKENDS)),
         controllers=CONTROLLERS,
         n_rollouts=N,
         workers=1,
         polar_plans=QUICK_POLARS,
-        on_polar=lambda record, flown_now: seen.append((record.label, record.path, flown_now)),
+        **extra,
+    )
+
+
+def test_rerun_reports_each_polar_once_as_reused(compared):
+    seen = []
+    fly_tiny_comparison(
+        compared, on_polar=lambda record, flown_now: seen.append((record.label, record.path, flown_now))
     )
     assert seen == [(b, compared / study.POLARS / b / study.POLAR_FILE, False) for b in BACKENDS]
 
@@ -593,15 +600,7 @@ def test_a_directory_holding_anything_but_a_comparison_is_refused_untouched(tmp_
     with pytest.raises(
         SoarlabError, match=f"--out {out}: not empty \\({name}\\) and not a soarlab comparison"
     ):
-        study.run_compare(
-            load_scenario(SCENARIO, TINY),
-            out,
-            backends=study.parse_backends(",".join(BACKENDS)),
-            controllers=CONTROLLERS,
-            n_rollouts=N,
-            workers=1,
-            polar_plans=QUICK_POLARS,
-        )
+        fly_tiny_comparison(out)
     assert [p.name for p in out.iterdir()] == [name]
     assert (out / name).read_text() == "mine"
 

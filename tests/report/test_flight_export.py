@@ -60,11 +60,9 @@ def helix() -> dict[str, np.ndarray]:
     }
 
 
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory) -> Path:
-    directory = tmp_path_factory.mktemp("export") / "helix-pointmass-seed3"
+def write_run(directory: Path, columns: dict[str, np.ndarray]) -> Path:
+    """A run directory as ``soarlab run`` leaves it, holding ``columns`` as its trajectory."""
     directory.mkdir()
-    columns = helix()
     writer = runs.TableWriter(directory / "trajectory", COLUMNS)
     for row in zip(*(columns[name] for name in COLUMNS), strict=True):
         writer.append(row)
@@ -72,6 +70,11 @@ def run_dir(tmp_path_factory) -> Path:
     scenario = {"id": "helix", "seed": 3, "backend": "pointmass", "controller": {"type": "fixed_bank"}}
     runs.atomic_write_json(directory / runs.MANIFEST, runs.manifest(scenario, status="complete"))
     return directory
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    return write_run(tmp_path_factory.mktemp("export") / "helix-pointmass-seed3", helix())
 
 
 def ecef_m(latitude_deg, longitude_deg, altitude_m):
@@ -317,17 +320,10 @@ def test_command_writes_each_format_refuses_to_overwrite_and_names_bad_options(r
 def test_a_non_finite_logged_value_is_an_error_naming_its_column_and_row(tmp_path, capsys, column, value):
     """A trajectory the engine wrote is finite (a non-finite state ends the flight first), so a NaN or
     an infinity means a damaged file: every format refuses it by name, before writing anything."""
-    directory = tmp_path / "damaged"
-    directory.mkdir()
     columns = helix()
     columns[column] = columns[column].copy()
     columns[column][7] = value
-    writer = runs.TableWriter(directory / "trajectory", COLUMNS)
-    for row in zip(*(columns[name] for name in COLUMNS), strict=True):
-        writer.append(row)
-    writer.close()
-    scenario = {"id": "helix", "seed": 3, "backend": "pointmass", "controller": {"type": "fixed_bank"}}
-    runs.atomic_write_json(directory / runs.MANIFEST, runs.manifest(scenario, status="complete"))
+    directory = write_run(tmp_path / "damaged", columns)
     for fmt in fe.FORMATS:
         assert main(["export", str(directory), "--format", fmt]) == 2
         err = capsys.readouterr().err
