@@ -527,15 +527,17 @@ def _empty_dir(path: Path) -> bool:
 
 def _check_resumable(out_dir: Path, resolved: dict[str, Any], warm_digest: str | None) -> None:
     """Refuse a directory that holds something else than a batch of this very scenario."""
+    from soarlab import runs
+
     manifest_path = out_dir / BATCH_MANIFEST
     if not manifest_path.exists():
-        # what a batch stopped before its first manifest leaves: its lock and an empty rollouts/
-        others = sorted(p.name for p in out_dir.iterdir() if p.name != LOCK and not _empty_dir(p))
-        if others:
-            raise SoarlabError(
-                f"--out {out_dir}: not empty ({', '.join(others[:5])}) and not a soarlab batch "
-                f"directory (no {BATCH_MANIFEST}); choose another directory"
-            )
+        # what a batch stopped before its first manifest leaves (its lock, an empty rollouts/) is its own
+        runs.refuse_foreign_contents(
+            out_dir,
+            BATCH_MANIFEST,
+            "soarlab batch directory",
+            ignored=lambda p: p.name == LOCK or _empty_dir(p),
+        )
         return
     stored = read_batch_manifest(out_dir)
     differences = _differences(stored.get("scenario", {}), resolved)

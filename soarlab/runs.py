@@ -24,7 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -588,6 +588,25 @@ def run_dir_name(
     return f"{base}-set{digest}"
 
 
+def refuse_foreign_contents(
+    path: Path,
+    marker: str,
+    what: str,
+    advice: str = "choose another directory",
+    *,
+    ignored: Callable[[Path], bool] = lambda entry: False,
+) -> None:
+    """Refuse an output directory that holds anything (but what ``ignored`` passes over) while lacking
+    the ``marker`` file its owner writes first: a run's, a batch's or a comparison's files would be
+    written in among someone else's. The caller has already handled a directory with its marker."""
+    held = sorted(entry.name for entry in path.iterdir() if not ignored(entry)) if path.is_dir() else []
+    if held:
+        raise SoarlabError(
+            f"--out {path}: not empty ({', '.join(held[:5])}{', ...' if len(held) > 5 else ''}) and not a "
+            f"{what} (no {marker}); {advice}"
+        )
+
+
 def prepare_run_dir(out: str | Path | None, default_name: str, *, root: str | Path = "runs") -> Path:
     """Create the run directory. A default name never overwrites: a numeric suffix is added. An explicit
     directory must be new or empty, so nothing already written is lost."""
@@ -595,12 +614,7 @@ def prepare_run_dir(out: str | Path | None, default_name: str, *, root: str | Pa
         path = check_out_dir(out)
         if (path / MANIFEST).exists():
             raise SoarlabError(f"--out {path}: already holds a run (manifest.json); choose another directory")
-        held = sorted(p.name for p in path.iterdir()) if path.is_dir() else []
-        if held:
-            raise SoarlabError(
-                f"--out {path}: not empty ({', '.join(held[:5])}{', ...' if len(held) > 5 else ''}) and "
-                f"not a soarlab run directory (no {MANIFEST}); choose a new or empty directory"
-            )
+        refuse_foreign_contents(path, MANIFEST, "soarlab run directory", "choose a new or empty directory")
         return make_out_dir(path)
     root = make_out_dir(root, "default run root (no --out)")
     for index in range(1, 10_000):

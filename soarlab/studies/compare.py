@@ -313,18 +313,9 @@ class CompareRun:
 def _check_output_dir(out_dir: Path) -> None:
     """Refuse a directory that holds something else than a comparison (its ``compare.json``): a run, a
     batch or a person's files would otherwise get batches, polars and a report written in among them."""
-    if not out_dir.exists():
-        return
-    if not out_dir.is_dir():
-        raise SoarlabError(f"--out {out_dir}: not a directory; choose a new or empty directory")
-    if (out_dir / PLAN).exists():
-        return
-    others = sorted(p.name for p in out_dir.iterdir())
-    if others:
-        raise SoarlabError(
-            f"--out {out_dir}: not empty ({', '.join(others[:5])}) and not a soarlab comparison (no "
-            f"{PLAN}); choose another directory"
-        )
+    runs.check_out_dir(out_dir)  # a file at or above it, or a directory that is not writable
+    if not (out_dir / PLAN).exists():
+        runs.refuse_foreign_contents(out_dir, PLAN, "soarlab comparison")
 
 
 def run_compare(
