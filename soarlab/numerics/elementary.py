@@ -27,7 +27,7 @@ import math
 from fractions import Fraction
 from typing import Final
 
-from soarlab.numerics import float_bits, float_from_bits, kernel
+from soarlab.numerics import DBL_MIN, float_bits, float_from_bits, kernel
 
 
 def tanh_series(n: int) -> tuple[float, ...]:
@@ -112,7 +112,6 @@ LOG_COEFFICIENTS: Final = tuple(2.0 / (2 * k + 1) for k in range(1, 13))
 0.1716`` the first omitted term is below 1e-19 of the result."""
 SQRT2: Final = 1.4142135623730951
 DBL_MAX: Final = 1.7976931348623157e308
-SMALLEST_NORMAL: Final = 2.2250738585072014e-308
 TWO_54: Final = 18014398509481984.0
 """``2^54``: a subnormal times it is normal, and ``log`` subtracts ``54 ln 2`` again."""
 _MANTISSA: Final = (1 << 52) - 1
@@ -246,16 +245,29 @@ def expm1_reduced(r: float) -> float:
 
 
 @kernel(inline=True)
+def clamped(x: float, lowest: float, highest: float) -> float:
+    """``x`` clamped to ``[lowest, highest]``, and 0 for a NaN, so that the integer conversions after
+    it stay defined (``exp`` and ``expm1`` restore the NaN at the end)."""
+    xc = lowest if x < lowest else (highest if x > highest else x)
+    return xc if x == x else 0.0
+
+
+@kernel(inline=True)
+def reduced_by_ln2(x: float, k: float) -> float:
+    """``r = x - k ln 2`` for an integer ``k``, as ``(x - k LN2_HI) - k LN2_LO``: the first product is
+    exact, so ``r`` is as accurate as ``x`` is near a multiple of ``ln 2``."""
+    return (x - k * LN2_HI) - k * LN2_LO
+
+
+@kernel(inline=True)
 def exp(x: float) -> float:
     """``e^x``: ``x = k ln 2 + r`` with ``k`` the integer nearest ``x / ln 2`` (``r = (x - k LN2_HI) -
     k LN2_LO``, the first product exact), then ``(1 + expm1_reduced(r)) 2^(k - j) 2^j`` with ``j =
     k / 2``: two powers of two, so that results near overflow and subnormal ones round once. The
     argument is clamped to ``EXP_RANGE`` first, which keeps infinity and 0 beyond; NaN gives NaN."""
-    lowest, highest = EXP_RANGE
-    xc = lowest if x < lowest else (highest if x > highest else x)
-    xc = xc if x == x else 0.0
+    xc = clamped(x, EXP_RANGE[0], EXP_RANGE[1])
     k = math.floor(xc * INV_LN2 + 0.5)
-    r = (xc - k * LN2_HI) - k * LN2_LO
+    r = reduced_by_ln2(xc, k)
     ki = int(k)
     half = ki >> 1
     e = (1.0 + expm1_reduced(r)) * power_of_two(ki - half) * power_of_two(half)
@@ -269,14 +281,12 @@ def expm1(x: float) -> float:
     would cancel); ``2^k - 1`` is exact for ``|k| <= 53`` and rounds once for the larger ``k`` of
     ``x <= 44``. Below the range -1, above it ``exp(x) - 1``; NaN gives NaN, and a zero keeps its
     sign."""
-    lowest, highest = EXPM1_RANGE
-    xc = lowest if x < lowest else (highest if x > highest else x)
-    xc = xc if x == x else 0.0
+    xc = clamped(x, EXPM1_RANGE[0], EXPM1_RANGE[1])
     k = math.floor(xc * INV_LN2 + 0.5) if abs(xc) > SERIES_ONLY else 0
-    r = (xc - k * LN2_HI) - k * LN2_LO
+    r = reduced_by_ln2(xc, k)
     two_k = power_of_two(int(k))
     m = two_k * expm1_reduced(r) + (two_k - 1.0)
-    m = exp(x) - 1.0 if x > highest else m
+    m = exp(x) - 1.0 if x > EXPM1_RANGE[1] else m
     return m if (x == x and x != 0.0) else x
 
 
@@ -301,7 +311,7 @@ def log(x: float) -> float:
     s = f - (f^2/2 - s (f^2/2 + R))``, ``R`` the series in ``s^2`` (the C library's arrangement, which
     keeps ``f`` exact and adds the small terms first), and ``e ln 2`` is added in two parts. ``-inf`` at
     0, NaN below 0 or for NaN, ``inf`` at ``inf``."""
-    subnormal = x < SMALLEST_NORMAL
+    subnormal = x < DBL_MIN
     finite = 0.0 < x <= DBL_MAX
     xn = x * TWO_54 if subnormal else x
     xn = xn if finite else 1.0
