@@ -38,6 +38,10 @@ def dominant_thermal(traj: pd.DataFrame, thermals: pd.DataFrame | None) -> int |
     return best_id
 
 
+MIN_ROWS: Final = 2
+"""The fewest rows a time series is analysed or drawn from: rates and steps need two instants."""
+
+
 def require_columns(frame: pd.DataFrame, name: str, columns: Sequence[str]) -> None:
     if not isinstance(frame, pd.DataFrame):
         raise ParameterError(f"{name}: expected a pandas DataFrame, got {type(frame).__name__}")
@@ -50,8 +54,8 @@ def times(frame: pd.DataFrame, name: str) -> np.ndarray:
     """The ``t_s`` column, checked: at least two rows, finite, strictly increasing."""
     require_columns(frame, name, ("t_s",))
     t_s = frame["t_s"].to_numpy(dtype=float)
-    if t_s.size < 2:
-        raise ParameterError(f"{name}: expected at least 2 rows, got {t_s.size}")
+    if t_s.size < MIN_ROWS:
+        raise ParameterError(f"{name}: expected at least {MIN_ROWS} rows, got {t_s.size}")
     if not np.all(np.isfinite(t_s)):
         raise ParameterError(f"{name}.t_s: expected finite times, got {t_s[~np.isfinite(t_s)][:3]}")
     steps = np.diff(t_s)

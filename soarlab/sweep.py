@@ -634,7 +634,7 @@ def _refuse_foreign_companions(path: Path, sweep: Sweep, option: str) -> None:
         recorded = None
     if recorded == sweep_digest(sweep):
         return  # this sweep's own, left by a run stopped before its table
-    for companion in (manifest, path.with_suffix(".png")):
+    for companion in (manifest, figure_path(path)):
         if companion.exists():
             raise ParameterError(
                 f"{option} {path}: {companion.name} already exists beside it and is not this sweep's "
@@ -659,6 +659,11 @@ def manifest_path(table_path: str | Path) -> Path:
     """The sweep manifest next to the table: ``<stem>.manifest.json``."""
     table_path = Path(table_path)
     return table_path.with_name(f"{table_path.stem}{MANIFEST_SUFFIX}")
+
+
+def figure_path(table_path: str | Path) -> Path:
+    """The sweep figure next to the table: ``<stem>.png``."""
+    return Path(table_path).with_suffix(".png")
 
 
 def write_manifest(run: SweepRun, table_path: str | Path, sweep: Sweep) -> Path:

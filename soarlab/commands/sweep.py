@@ -69,6 +69,7 @@ def handle(args: argparse.Namespace) -> int:
     from soarlab.sweep import (
         check_table_path,
         connect_scheduler,
+        figure_path,
         fly_sweep,
         load_sweep,
         manifest_path,
@@ -132,7 +133,7 @@ def handle(args: argparse.Namespace) -> int:
     columns = run.table.to_pydict()
     print(format_sweep_table(columns, sweep.keys))
     if "altitude_change_m" in columns:
-        figure = write_sweep_figure(path.with_suffix(".png"), columns, sweep.keys, title=path.stem)
+        figure = write_sweep_figure(figure_path(path), columns, sweep.keys, title=path.stem)
         print(f"figure: {figure} (altitude change against each swept key)")
     print(
         f"soarlab sweep: {len(sweep.cells)} cell(s) x {sweep.seeds} roll-out(s) = {run.table.num_rows} rows "

@@ -7,11 +7,10 @@ from pathlib import Path
 
 from soarlab import runs
 from soarlab.control.features import ObservationScales
+from soarlab.flight_analysis import MIN_ROWS
 from soarlab.report import figures
 from soarlab.scenario.schema import Scenario
 
-MIN_ROWS = 2
-"""The fewest trajectory rows a figure can be drawn from: a time series needs two instants."""
 PAPER_SCALES = ObservationScales()
 """The scales the time series normalise zdot and mu by when the controller observes none of its own."""
 
